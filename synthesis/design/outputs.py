@@ -1,0 +1,223 @@
+"""What a design run writes: the result document (``result.json``), the gear files, and the
+partial output directory that is published only when the whole run succeeded.
+
+Nothing is written half: every output goes into a hidden temporary directory next to
+``DIR`` (``.DIR.partial-*``), which is renamed to ``DIR`` at the end (or, when ``DIR``
+already exists, whose files are moved into it one by one with ``os.replace``, the report
+last); an error or an interrupt removes the temporary directory and leaves ``DIR`` as
+it was.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import DesignError
+from .spec import REQUIREMENT_KEYS, DesignSpec
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .stages import GearStage
+
+
+# the result
+# -----------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class DesignResult:
+    """Everything one ``spatial_2r`` design computed, and the files it wrote (``as_dict()`` is ``result.json``)."""
+
+    spec: DesignSpec
+    synthesis: object
+    index: int
+    plane_n: float
+    plane: object
+    scene: object
+    criteria: object
+    curve_before: object
+    curve: object
+    table_before: object
+    table: object
+    fixed: tuple
+    tuning: object
+    gears: object
+    trajectory: object
+    reproduction: tuple
+    out_dir: Path
+    files: tuple
+    notes: tuple
+    timings: dict = field(default_factory=dict)
+    elapsed_s: float = 0.0
+
+    @property
+    def mechanism(self):
+        return self.synthesis.mechanisms[self.index]
+
+    @property
+    def report_path(self) -> Path:
+        return self.out_dir / "report.html"
+
+    @property
+    def passed(self) -> bool:
+        waived = set(self.spec.requirements["waive"])
+        return all(r.passed or r.name in waived for r in self.table.rows)
+
+    def requirement_rows(self, table=None) -> list[dict]:
+        table = self.table if table is None else table
+        waived = set(self.spec.requirements["waive"])
+        rows = []
+        for r in table.rows:
+            d = r.as_dict()
+            d["set_by"] = "key poses" if r.name in self.fixed else "curve"
+            d["waived"] = r.name in waived
+            d["key"] = REQUIREMENT_KEYS[r.name][0]
+            rows.append(d)
+        return rows
+
+    def as_dict(self) -> dict:
+        sm = self.mechanism
+        m = sm.mechanism
+        pn = self.plane
+        doc = {
+            "kind": "spatial_2r",
+            "name": self.spec.name,
+            "source": self.spec.source,
+            "mechanism": {"index": self.index + 1, "F": m.F.tolist(), "B": m.B.tolist(), "W1": m.W1.tolist(),
+                          "P1": m.P1.tolist(), "alpha_deg": sm.alpha_deg, "L1": sm.L1, "L2": sm.L2,
+                          "plane_n_mm": self.plane_n, "La": pn.La, "Lb": pn.Lb, "a": pn.a.tolist(),
+                          "b": pn.b.tolist(), "joint_angles_deg": sm.joint_angles_deg.tolist(),
+                          "pose_residual": sm.pose_residual, "certified": sm.certified},
+            "mechanisms": [x.as_dict() for x in self.synthesis.mechanisms],
+            "synthesis": {"paths": self.synthesis.paths, "real_solutions": self.synthesis.real_solutions,
+                          "method": self.synthesis.method, "fell_back": self.synthesis.fell_back,
+                          "projection_deviation": self.synthesis.projection_deviation,
+                          "elapsed_s": self.synthesis.elapsed_s},
+            "curve": {"before": self.curve_before.degrees(), "after": self.curve.degrees(),
+                      "direction": self.curve.direction, "arm_turns": self.curve.arm_turns},
+            "requirements": self.requirement_rows(),
+            "requirements_before": self.requirement_rows(self.table_before),
+            "requirements_passed": self.passed,
+            "tuning": None if self.tuning is None else {
+                "tau": self.tuning.tau, "limiting": list(self.tuning.limiting), "at_floor": list(self.tuning.at_floor),
+                "starts": self.tuning.starts, "evaluations": self.tuning.evaluations,
+                "elapsed_s": self.tuning.elapsed_s, "message": self.tuning.message,
+                "roughness_before": self.tuning.before.roughness, "roughness_after": self.tuning.after.roughness},
+            "gears": [] if self.gears is None else self.gears.rows(),
+            "gear_train": None if self.gears is None else self.gears.parameters(),
+            "reproduction": list(self.reproduction),
+            "design": self.spec.as_dict(),
+            "files": [str(Path(f).name) for f in self.files],
+            "notes": list(self.notes),
+            "timings_s": dict(self.timings),
+            "elapsed_s": self.elapsed_s,
+        }
+        return _jsonable(doc)
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    return x
+
+
+def _write_gear_files(out: Path, stage: "GearStage", g: dict) -> list[Path]:
+    from shapely.geometry import Polygon
+
+    from ..gears.export import (extrude_polygon, write_band_stl, write_outlines_dxf, write_pair_dxf,
+                               write_planar_pitch_csv, write_spherical_pitch_csv, write_gear_stl)
+
+    files = [write_planar_pitch_csv(out / "gear_stage1_planar_pitch.csv", stage.planar),
+             write_spherical_pitch_csv(out / "gear_stage2_nonconical_pitch.csv", stage.bevel)]
+    tp = stage.toothed
+    if tp is not None:
+        files.append(write_pair_dxf(out / "gear_stage1_planar.dxf", tp))
+        files.append(write_gear_stl(out / "gear_sun.stl", tp.driver, g["planar_face_width_mm"]))
+        files.append(write_gear_stl(out / "gear_I.stl", tp.driven, g["planar_face_width_mm"]))
+    else:
+        a = stage.planar.centre_distance
+        d = stage.planar.driver_points(2048)
+        v = stage.planar.driven_points(2048) + np.array([a, 0.0])
+        files.append(write_outlines_dxf(out / "gear_stage1_planar.dxf", {"sun_pitch": [d], "gear_I_pitch": [v]}))
+        for name, pts in (("gear_sun", d), ("gear_I", stage.planar.driven_points(2048))):
+            mesh = extrude_polygon(Polygon(pts), g["planar_face_width_mm"])
+            files.append(_write_bytes_atomic(out / f"{name}.stl", mesh.export(file_type="stl")))
+    bw = g["bevel_face_width_mm"]
+    files.append(write_band_stl(out / "gear_II_pitch_band.stl", stage.bevel.driver_points(1024), bw, 1.0))
+    files.append(write_band_stl(out / "gear_planet_pitch_band.stl", stage.bevel.driven_points(1024), bw, 1.0))
+    return [Path(f) for f in files]
+
+
+def _write_bytes_atomic(path: Path, data: bytes) -> Path:
+    from ..atomic import write_bytes
+
+    return write_bytes(path, data, make_dirs=False)
+
+
+def _write_text(path: Path, text: str) -> Path:
+    from ..atomic import write_text
+
+    return write_text(path, text, make_dirs=False)
+
+
+def _prepare_out(out_dir) -> tuple[Path, Path]:
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise DesignError(f"--out {str(out)!r} exists and is not a directory; give a directory for the outputs")
+    parent = out.parent if str(out.parent) else Path(".")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise DesignError(f"--out {str(out)!r}: cannot create {str(parent)!r} ({exc.strerror}); choose another "
+                          "directory") from None
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise DesignError(f"--out {str(out)!r}: directory {str(parent)!r} is not writable; choose another directory")
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name or 'out'}.partial-", dir=parent))
+    os.chmod(tmp, 0o755)
+    return out, tmp
+
+
+def _publish(tmp: Path, out: Path, last: tuple[str, ...] = ("result.json", "report.html")) -> None:
+    """Move the finished outputs into place: rename the directory, or replace file by file (report last)."""
+    for f in tmp.iterdir():
+        if f.is_file():
+            os.chmod(f, 0o644)
+    if not out.exists():
+        os.rename(tmp, out)
+        return
+    old: list[str] = []
+    try:
+        old = list(json.loads((out / "result.json").read_text(encoding="utf-8")).get("files", []))
+    except (OSError, ValueError, AttributeError):
+        pass
+    names = sorted(p.name for p in tmp.iterdir())
+    order = [n for n in names if n not in last] + [n for n in last if n in names]
+    for n in order:
+        src = tmp / n
+        if src.is_dir():
+            dst = out / n
+            if dst.exists():
+                shutil.rmtree(dst)
+            os.rename(src, dst)
+        else:
+            os.replace(src, out / n)
+    for n in old:
+        if "/" not in n and "\\" not in n and n not in names and (out / n).is_file():
+            (out / n).unlink()
+    tmp.rmdir()

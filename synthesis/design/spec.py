@@ -1,0 +1,457 @@
+"""The design-file schema and its validation (``synthesis design FILE.toml``).
+
+A design file is TOML (every length in mm, every angle in degrees; docs/design_and_viz.md
+lists every key with its type and default). ``kind`` picks the pipeline:
+``"spatial_2r"`` (default, seed 002) or ``"differential_bezier"`` (seed 000, handed to
+:func:`synthesis.trains.design.run_design`).
+
+Sections of a ``spatial_2r`` file: the top level (``kind``, ``name``, ``description``,
+``compare_with``, ``units`` and inline ``[[poses]]`` or ``poses_file``), ``[synthesis]``,
+``[motion]``, ``[scene]``, ``[requirements]``, ``[tuning]``, ``[gears]``, ``[output]``.
+With no file the bundled example ``synthesis/data/wpst.toml`` (seed 002) is used.
+
+Bad input is a :class:`~synthesis.errors.DesignError` with one line naming the key and
+the fix: an unknown key (with the nearest allowed one), a wrong type, an unknown ``kind``.
+
+>>> spec = load_design()          # the bundled seed-002 example
+>>> spec.kind, spec.synthesis["mechanism"], spec.synthesis["plane_n_mm"]
+('spatial_2r', 1, 493.4847)
+"""
+from __future__ import annotations
+
+import difflib
+import json
+import math
+from dataclasses import dataclass
+from importlib.resources import files
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from ..errors import DesignError, PoseError
+
+try:  # Python 3.11+
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+KINDS = ("spatial_2r", "differential_bezier")
+EXAMPLE = files("synthesis") / "data" / "wpst.toml"
+
+# -----------------------------------------------------------------------------
+# the design-file schema
+# -----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Key:
+    """One key of a design file: its type (``kind``), default and what it means."""
+
+    kind: Any
+    default: Any
+    help: str
+    check: Callable[[Any], str | None] | None = None
+
+
+def _pos(v):
+    return None if v > 0 else "must be > 0"
+
+
+def _nonneg(v):
+    return None if v >= 0 else "must be >= 0"
+
+
+def _at_least(n):
+    return lambda v: None if v >= n else f"must be at least {n}"
+
+
+def _range_pair(v):
+    return None if v[0] < v[1] else "must be [low, high] with low < high"
+
+
+def _unit_interval(v):
+    return None if 0.0 <= v <= 1.0 else "must be in [0, 1]"
+
+
+REQUIREMENT_NAMES = ("arm_clearance", "clamping_angle", "clamping_lateral_displacement", "extracting_length",
+                     "box_clearance", "pushing_angle", "pushing_lateral_angle", "lateral_offset",
+                     "trajectory_height")
+
+SCHEMA: dict[str, dict[str, Key]] = {
+    "": {
+        "kind": Key(KINDS, "spatial_2r", "which pipeline: spatial_2r (seed 002) or differential_bezier (seed 000)"),
+        "name": Key("str", "spatial 2R transplanting mechanism", "a title for the report"),
+        "description": Key("str", "", "free text, shown in the report"),
+        "compare_with": Key(("none", "seed002"), "none",
+                            "seed002: add the table of what reproduces from the paper (needs the paper's poses)"),
+        "units": Key(("mm", "cm", "m"), "mm", "unit of the inline poses' positions"),
+        "poses_file": Key("str", None, "a poses file (TOML/JSON, DESIGN.md format), relative to this file; "
+                                       "instead of inline [[poses]]"),
+        "poses": Key("poses", None, "inline key poses: [[poses]] tables with name and matrix (4x4, row-major)"),
+    },
+    "synthesis": {
+        "seed": Key("int", 0, "seed of the homotopy"),
+        "method": Key(("parameter", "multihomogeneous"), "parameter", "homotopy start system"),
+        "mechanism": Key("int", 1, "which mechanism, numbered from 1 as `synthesis solve` prints them",
+                         _at_least(1)),
+        "plane_n_mm": Key("float|tip", "tip", "plane N: distance along F from B (mm), or \"tip\" for the plane "
+                                              "through the tip at pose 1"),
+        "plane_n_window_mm": Key("float", 50.0, "plane N must lie within this distance of the tip at pose 1 "
+                                                "(seed 002 §4.1: +-50 mm)", _pos),
+    },
+    "motion": {
+        "samples": Key("int", 1440, "samples per carrier turn for the tables, figures and the scene's line",
+                       _at_least(8)),
+        "second_arm": Key(("half_period", "rigid"), "half_period", "how the second arm moves (motion.trajectory)"),
+    },
+    "scene": {
+        "box_offset_mm": Key("float", 0.0, "seedling-box plane moved this far into the box from the tip at point 1"),
+        "pot_depth_mm": Key("float", 20.0, "soil-pot height: requirement 5's bound", _nonneg),
+        "ground_y_mm": Key("float", None, "height of the ground plane (default: the tip at point 8)"),
+        "frames": Key("int", 120, "animation frames per carrier turn", _at_least(4)),
+        "fps": Key("int", 30, "animation frames per second", _at_least(1)),
+    },
+    "requirements": {
+        "arm_clearance_min_mm": Key("float", 20.0, "requirement 1: arms at least this far apart", _pos),
+        "clamping_range_deg": Key("float2", [-5.0, 15.0], "requirement 2: clamping angle range", _range_pair),
+        "clamping_offset_deg": Key("float", 0.0, "requirement 2: subtracted from the paw yaw"),
+        "clamping_lateral_max_mm": Key("float", 3.0, "requirement 3: z displacement while clamping", _pos),
+        "clamping_lateral_measure": Key(("range", "endpoints"), "range", "requirement 3: how it is measured"),
+        "extract_length_min_mm": Key("float", 25.0, "requirement 4: extracting length", _pos),
+        "extract_measure": Key(("chord", "arc"), "chord", "requirement 4: how it is measured"),
+        "box_section": Key("int2", [4, 8], "requirement 5: section of points over which the box clearance counts",
+                           _range_pair),
+        "pushing_range_deg": Key("float2", [45.0, 65.0], "requirement 6: pushing angle range", _range_pair),
+        "pushing_offset_deg": Key("float", 15.0, "requirement 6: subtracted from the paw yaw (15: Table 2's "
+                                                 "reading; 0: the same definition as the clamping angle)"),
+        "lateral_angle_max_deg": Key("float", 20.0, "requirement 6: lateral angle of pushing", _pos),
+        "lateral_offset_mm": Key("float", 50.0, "requirement 7: lateral offset h", _pos),
+        "lateral_offset_tol_mm": Key("float", 5.0, "requirement 7: accepted deviation from h", _pos),
+        "lateral_offset_measure": Key(("endpoints", "range"), "endpoints", "requirement 7: how it is measured"),
+        "height_min_mm": Key("float", 250.0, "requirement 8: trajectory height", _pos),
+        "waive": Key("str_list", [], "requirements allowed to fail (reported, not an error)"),
+    },
+    "tuning": {
+        "enabled": Key("bool", True, "tune the nine free nodes (synthesis.motion.tune); false: the linear law"),
+        "seed": Key("int", 0, "seed of the random starts"),
+        "starts": Key("int", 4, "SLSQP starts (the linear law and random perturbations)", _at_least(1)),
+        "spread_deg": Key("float", 4.0, "spread of the random starts", _nonneg),
+        "samples": Key("int", 360, "samples per turn during the search", _at_least(8)),
+        "min_rate": Key("float", 0.1, "smallest rate of the curve (the ratio stays below 1/min_rate)", _pos),
+        "margin_slack": Key("float", 0.01, "stage 2 may lower the smallest margin this much for a smoother ratio",
+                            _nonneg),
+        "maxiter": Key("int", 100, "SLSQP iterations per stage", _at_least(1)),
+    },
+    "gears": {
+        "enabled": Key("bool", True, "design the gear train (planar non-circular + non-conical pairs)"),
+        "split": Key(("geometric", "planar_circular", "bevel_circular"), "geometric", "how the ratio is split"),
+        "split_weight": Key("float", 0.5, "share of the ratio's variation in stage 1 (geometric split)",
+                            _unit_interval),
+        "intermediate_turns": Key("turns", "1", "turns of the intermediate shaft (gears I, II) per carrier turn: "
+                                              "1, or \"1/n\" (the sun turns n times per shaft turn)"),
+        "apex_offset_mm": Key("float", 0.0, "bevel apex on W, this far from P1 (sets the planar centre distance)"),
+        "gear_top_mm": Key("float", None, "height of the highest gear point along F from plane N (default: as "
+                                          "high as the arm allows)"),
+        "module_min_mm": Key("float", 2.5, "smallest module (tooth counts follow)", _pos),
+        "pressure_angle_deg": Key("float", 20.0, "rack pressure angle", _pos),
+        "teeth": Key("bool", True, "cut the planar teeth for the DXF/STL files"),
+        "planar_face_width_mm": Key("float", 10.0, "planar gears' thickness (STL)", _pos),
+        "bevel_face_width_mm": Key("float", 10.0, "bevel gears' face width (STL bands)", _pos),
+        "hub_radius_mm": Key("float", 10.0, "room for the hub under the roots (check)", _nonneg),
+        "max_pressure_deviation_deg": Key("float", 30.0, "largest swing of the working pressure angle (check)",
+                                          _pos),
+    },
+    "output": {
+        "figures": Key("str_list", ["png", "svg"], "figure formats (png, svg, pdf); the report embeds the PNGs"),
+        "scene": Key("bool", True, "write scene.html (static meshcat, animated)"),
+        "urdf": Key("bool", True, "write mechanism.urdf"),
+    },
+}
+
+#: Which key sets the bound of each requirement, and what else would fix it.
+REQUIREMENT_KEYS = {
+    "arm_clearance": ("requirements.arm_clearance_min_mm", "lower it"),
+    "clamping_angle": ("requirements.clamping_range_deg", "widen the range or change requirements.clamping_offset_deg"),
+    "clamping_lateral_displacement": ("requirements.clamping_lateral_max_mm", "raise it"),
+    "extracting_length": ("requirements.extract_length_min_mm", "lower it"),
+    "box_clearance": ("scene.pot_depth_mm", "lower it, move the box (scene.box_offset_mm) or change "
+                                            "requirements.box_section"),
+    "pushing_angle": ("requirements.pushing_range_deg", "widen the range or set requirements.pushing_offset_deg = 0 "
+                                                        "(the same definition as the clamping angle)"),
+    "pushing_lateral_angle": ("requirements.lateral_angle_max_deg", "raise it"),
+    "lateral_offset": ("requirements.lateral_offset_mm", "change it or requirements.lateral_offset_tol_mm"),
+    "trajectory_height": ("requirements.height_min_mm", "lower it"),
+}
+
+
+def _typename(v) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "a list",
+            dict: "a table"}.get(type(v), type(v).__name__)
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _check_value(where: str, name: str, key: Key, v):
+    """The validated value of one key, or a DesignError naming it."""
+    full = f"{where}.{name}" if where else name
+    k = key.kind
+
+    def bad(msg):
+        return DesignError(f"{full} = {_short(v)} {msg}")
+
+    if isinstance(k, tuple):
+        if not isinstance(v, str):
+            raise bad(f"must be a string, one of {', '.join(repr(c) for c in k)} (got {_typename(v)})")
+        if v not in k:
+            near = difflib.get_close_matches(v, k, n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise bad(f"is not known; use one of {', '.join(repr(c) for c in k)}{hint}")
+        out = v
+    elif k == "str":
+        if not isinstance(v, str):
+            raise bad(f"must be a string (got {_typename(v)}); write {name} = \"...\"")
+        out = v
+    elif k == "bool":
+        if not isinstance(v, bool):
+            raise bad(f"must be true or false (got {_typename(v)})")
+        out = v
+    elif k == "int":
+        if not isinstance(v, int) or isinstance(v, bool):
+            raise bad(f"must be an integer (got {_typename(v)}); write {name} = {_suggest_int(v)}")
+        out = int(v)
+    elif k == "float":
+        if not _is_num(v):
+            raise bad(f"must be a number (got {_typename(v)}); write {name} = {_suggest_num(v)}")
+        if not math.isfinite(float(v)):
+            raise bad("must be a finite number")
+        out = float(v)
+    elif k == "float|tip":
+        if isinstance(v, str):
+            if v != "tip":
+                raise bad("must be a distance in mm or \"tip\" (the plane through the tip at pose 1)")
+            out = v
+        elif _is_num(v) and math.isfinite(float(v)):
+            out = float(v)
+        else:
+            raise bad(f"must be a distance in mm or \"tip\" (got {_typename(v)})")
+    elif k in ("float2", "int2"):
+        ok = isinstance(v, list) and len(v) == 2 and all(
+            (_is_num(x) if k == "float2" else (isinstance(x, int) and not isinstance(x, bool))) for x in v)
+        if not ok:
+            raise bad(f"must be a list of two {'numbers' if k == 'float2' else 'integers'}, e.g. {name} = "
+                      f"{key.default}")
+        out = [float(x) if k == "float2" else int(x) for x in v]
+    elif k == "str_list":
+        if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+            raise bad(f"must be a list of strings, e.g. {name} = {json.dumps(key.default or ['...'])}")
+        out = list(v)
+    elif k == "turns":
+        text = str(v) if (isinstance(v, int) and not isinstance(v, bool)) or isinstance(v, str) else None
+        parts = None if text is None else text.replace(" ", "").split("/")
+        ok = parts is not None and len(parts) in (1, 2) and all(x.isdigit() and int(x) > 0 for x in parts) and (
+            len(parts) == 1 and int(parts[0]) == 1 or len(parts) == 2 and int(parts[0]) == 1)
+        if not ok:
+            raise bad("must be 1 or \"1/n\" with n a whole number (the sun turns n times per turn of gears I, II)")
+        out = "1" if len(parts) == 1 else f"1/{int(parts[1])}"
+    elif k == "poses":
+        out = v  # validated by synthesis.poses
+    else:  # pragma: no cover - schema error
+        raise AssertionError(k)
+    if key.check is not None:
+        msg = key.check(out)
+        if msg:
+            raise bad(msg)
+    return out
+
+
+def _short(v) -> str:
+    t = json.dumps(v) if isinstance(v, (list, dict, str, bool)) or v is None else repr(v)
+    return t if len(t) <= 60 else t[:57] + "..."
+
+
+def _suggest_int(v) -> str:
+    if isinstance(v, str) and v.strip().lstrip("-").isdigit():
+        return v.strip()
+    if isinstance(v, float) and v.is_integer():
+        return str(int(v))
+    return "<integer>"
+
+
+def _suggest_num(v) -> str:
+    if isinstance(v, str):
+        try:
+            return repr(float(v))
+        except ValueError:
+            pass
+    return "<number>"
+
+
+def _unknown_key(where: str, name: str, allowed) -> DesignError:
+    full = f"{where}.{name}" if where else name
+    near = difflib.get_close_matches(name, list(allowed), n=1)
+    hint = f"did you mean {near[0]!r}? " if near else ""
+    scope = f"[{where}]" if where else "the top level"
+    return DesignError(f"unknown key {full!r}; {hint}allowed in {scope}: {', '.join(sorted(allowed))}")
+
+
+@dataclass(frozen=True, eq=False)
+class DesignSpec:
+    """A validated ``spatial_2r`` design: every section as a dict of values (defaults filled in)."""
+
+    source: str
+    kind: str
+    name: str
+    description: str
+    compare_with: str
+    poses: tuple
+    poses_source: str
+    synthesis: dict
+    motion: dict
+    scene: dict
+    requirements: dict
+    tuning: dict
+    gears: dict
+    output: dict
+
+    def criteria(self):
+        """The :class:`synthesis.motion.Criteria` of ``[requirements]``."""
+        from ..motion import Criteria
+
+        r = self.requirements
+        return Criteria(
+            arm_clearance_min=r["arm_clearance_min_mm"], clamping_range_deg=tuple(r["clamping_range_deg"]),
+            clamping_offset_deg=r["clamping_offset_deg"], clamping_lateral_max=r["clamping_lateral_max_mm"],
+            clamping_lateral_measure=r["clamping_lateral_measure"], extract_length_min=r["extract_length_min_mm"],
+            extract_measure=r["extract_measure"], box_section=tuple(r["box_section"]),
+            pushing_range_deg=tuple(r["pushing_range_deg"]), pushing_offset_deg=r["pushing_offset_deg"],
+            lateral_angle_max_deg=r["lateral_angle_max_deg"], lateral_offset=r["lateral_offset_mm"],
+            lateral_offset_tol=r["lateral_offset_tol_mm"], lateral_offset_measure=r["lateral_offset_measure"],
+            height_min=r["height_min_mm"])
+
+    def tuning_options(self, plane_n: float):
+        from ..motion import TuningOptions
+
+        t = self.tuning
+        return TuningOptions(seed=t["seed"], n_starts=t["starts"], spread_deg=t["spread_deg"], samples=t["samples"],
+                             report_samples=self.motion["samples"], min_rate=t["min_rate"],
+                             margin_slack=t["margin_slack"], maxiter=t["maxiter"],
+                             second_arm=self.motion["second_arm"], root_distance=plane_n)
+
+    def as_dict(self) -> dict:
+        """The resolved design (defaults filled in), JSON-ready; poses as 4x4 lists (mm)."""
+        return {"kind": self.kind, "name": self.name, "description": self.description,
+                "compare_with": self.compare_with, "source": self.source, "poses_source": self.poses_source,
+                "poses": [{"name": p.name, "matrix": p.matrix.tolist()} for p in self.poses],
+                "synthesis": dict(self.synthesis), "motion": dict(self.motion), "scene": dict(self.scene),
+                "requirements": dict(self.requirements), "tuning": dict(self.tuning), "gears": dict(self.gears),
+                "output": dict(self.output)}
+
+
+def _read_mapping(source) -> tuple[dict, str, Path]:
+    """(mapping, source label, base directory) of a design path, a mapping, or None (the example)."""
+    if source is None:
+        source = EXAMPLE
+    if isinstance(source, dict):
+        return source, "<mapping>", Path.cwd()
+    p = Path(str(source))
+    try:
+        text = p.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise DesignError(f"design file {str(source)!r} does not exist; give the path of a .toml design file "
+                          "(or none for the bundled seed-002 example)") from None
+    except IsADirectoryError:
+        raise DesignError(f"design file {str(source)!r} is a directory; give the path of a .toml file") from None
+    except UnicodeDecodeError:
+        raise DesignError(f"design file {str(source)!r} is not UTF-8 text; save it as TOML") from None
+    except OSError as exc:
+        raise DesignError(f"design file {str(source)!r} cannot be read ({exc.strerror}); check its permissions") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise DesignError(f"design file {str(source)!r} is not valid TOML: {str(exc).splitlines()[0]}; "
+                          "fix the syntax there") from None
+    return data, str(source), p.parent
+
+
+def design_kind(source=None) -> str:
+    """The ``kind`` of a design (path, mapping or None), checked (DesignError for an unknown one)."""
+    data, _, _ = _read_mapping(source)
+    return _check_value("", "kind", SCHEMA[""]["kind"], data.get("kind", "spatial_2r"))
+
+
+def load_design(source=None) -> DesignSpec:
+    """Read and validate a ``spatial_2r`` design (path, mapping, or None for the bundled example)."""
+    from ..poses import poses_from_mapping, read_poses
+
+    data, label, base = _read_mapping(source)
+    top = SCHEMA[""]
+    sections = [s for s in SCHEMA if s]
+    for name in data:
+        if name not in top and name not in sections:
+            raise _unknown_key("", name, list(top) + sections)
+    vals: dict[str, dict] = {}
+    for sec in sections:
+        table = data.get(sec, {})
+        if not isinstance(table, dict):
+            raise DesignError(f"[{sec}] must be a table, got {sec} = {_short(table)}; write it as a [{sec}] section")
+        for name in table:
+            if name not in SCHEMA[sec]:
+                raise _unknown_key(sec, name, SCHEMA[sec])
+        vals[sec] = {name: (_check_value(sec, name, key, table[name]) if name in table else key.default)
+                     for name, key in SCHEMA[sec].items()}
+    t = {name: (_check_value("", name, key, data[name]) if name in data else key.default) for name, key in top.items()}
+    if t["kind"] != "spatial_2r":
+        raise DesignError(f"kind = {t['kind']!r} is not a spatial_2r design; run it with run_design(), "
+                          "which hands it to its own pipeline")
+    # poses: inline or from a file
+    if t["poses"] is not None and t["poses_file"] is not None:
+        raise DesignError("give either poses_file or inline [[poses]], not both; remove one of them")
+    if t["poses"] is None and t["poses_file"] is None:
+        raise DesignError("no key poses: add inline [[poses]] tables (name, matrix) or poses_file = \"...\"")
+    try:
+        if t["poses_file"] is not None:
+            pf = Path(t["poses_file"])
+            pf = pf if pf.is_absolute() else base / pf
+            ps = read_poses(pf)
+            poses_source = str(pf)
+        else:
+            ps = poses_from_mapping({"units": t["units"], "poses": t["poses"]}, source="poses")
+            poses_source = f"{label} (inline)"
+    except PoseError as exc:
+        key = "poses_file" if t["poses_file"] is not None else "poses"
+        raise DesignError(f"{key}: {exc}") from None
+    if len(ps.poses) != 3:
+        raise DesignError(f"poses: a spatial 2R synthesis takes exactly 3 key poses (points 1, 4, 8), got "
+                          f"{len(ps.poses)}; give three [[poses]]")
+    for w in vals["requirements"]["waive"]:
+        if w not in REQUIREMENT_NAMES:
+            near = difflib.get_close_matches(w, REQUIREMENT_NAMES, n=1)
+            raise DesignError(f"requirements.waive names {w!r}, which is not a requirement"
+                              + (f" (did you mean {near[0]!r}?)" if near else "")
+                              + f"; use names from: {', '.join(REQUIREMENT_NAMES)}")
+    bad_fmt = [f for f in vals["output"]["figures"] if f not in ("png", "svg", "pdf")]
+    if bad_fmt:
+        raise DesignError(f"output.figures lists {bad_fmt[0]!r}; use png, svg or pdf (png is needed for the report)")
+    if t["compare_with"] == "seed002":
+        _check_seed002_poses(ps.poses)
+    return DesignSpec(source=label, kind=t["kind"], name=t["name"], description=t["description"],
+                      compare_with=t["compare_with"], poses=tuple(ps.poses), poses_source=poses_source,
+                      synthesis=vals["synthesis"], motion=vals["motion"], scene=vals["scene"],
+                      requirements=vals["requirements"], tuning=vals["tuning"], gears=vals["gears"],
+                      output=vals["output"])
+
+
+def _paper_pose_matrices() -> list[np.ndarray]:
+    with (files("synthesis") / "data" / "wpst_poses.toml").open("rb") as fh:
+        return [np.array(e["matrix"], dtype=float) for e in tomllib.load(fh)["poses"]]
+
+
+def _check_seed002_poses(poses) -> None:
+    for j, (p, M) in enumerate(zip(poses, _paper_pose_matrices())):
+        if np.max(np.abs(p.matrix[:3, 3] - M[:3, 3])) > 1e-6 or np.max(np.abs(p.matrix[:3, :3] - M[:3, :3])) > 1e-3:
+            raise DesignError(f"compare_with = \"seed002\" compares with the paper's Table 1, which needs its poses; "
+                              f"pose {j + 1} ({p.name}) differs: remove compare_with or use the poses of "
+                              "synthesis/data/wpst_poses.toml")
+
+
