@@ -70,6 +70,19 @@ through the 13 nodes with the gear-periodic end conditions. The paper's figures
 (which would show whether it used a parametric B-spline instead) are missing from
 the text.
 
+Degree (``degree=3`` or ``5``). The cubic is the paper's curve, but its third
+derivative jumps at every node, and the pitch curves' curvature reads θ2‴ (the
+ratio is ``-1/θ2'``, a pitch radius reads the ratio, its curvature the radius'
+second derivative): with the cubic, the curvature of each pitch curve jumps, even
+changes sign, at every node. ``degree=5`` interpolates the same nodes by the periodic
+quintic spline (C4 across the nodes and across the period), so the pitch curves have
+continuous curvature and its derivative: the curve family of the gear co-design
+(:mod:`synthesis.codesign`). Both are the interpolating periodic B-spline of their
+degree on the node abscissae, computed by :func:`periodic_spline` (the collocation
+system on the periodic knot vector, folded onto the period; the same function as
+scipy's ``make_interp_spline(bc_type="periodic")``, two orders of magnitude faster,
+which matters to an optimiser building thousands of curves).
+
 Monotonicity (:func:`monotonicity`, :func:`check_monotone`): the arm must not stop
 or turn back relative to the carrier. The rate ``r(θ1) = θ2'(θ1) / c`` (the arm's
 relative speed per unit carrier speed, in the sense it must turn; mean 1, and
@@ -89,7 +102,7 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
-from scipy.interpolate import CubicSpline, make_interp_spline
+from scipy.interpolate import BSpline, CubicSpline, PPoly, make_interp_spline
 
 from ..errors import InputError
 
@@ -99,6 +112,47 @@ TWO_PI = 2.0 * math.pi
 PAPER_ADDED = (2, 3, 4)
 #: Abscissae within this of each other (rad) are one node.
 NODE_TOL = 1e-9
+#: Spline degrees of the displacement curve: 3 (the paper's cubic), 5 (C4: pitch curves of continuous curvature).
+DEGREES = (3, 5)
+
+
+def periodic_spline(x, y, degree: int = 5) -> PPoly:
+    """The periodic interpolating spline of odd ``degree`` through ``(x, y)``, as a piecewise polynomial.
+
+    ``x`` strictly increasing, the period ``x[-1] - x[0]``, ``y[-1] == y[0]``. The
+    B-spline coefficients solve the collocation system at ``x[:-1]`` on the periodic
+    knot vector (the nodes, extended by ``degree`` knots on each side shifted by one
+    period), whose columns fold onto the period (``c[j + n] = c[j]``); the result is
+    returned as a :class:`scipy.interpolate.PPoly` on ``[x[0], x[-1]]`` with periodic
+    extrapolation, so it is continuous with ``degree - 1`` derivatives everywhere,
+    across the period included. It is the function scipy's
+    ``make_interp_spline(x, y, k=degree, bc_type="periodic")`` gives.
+
+    >>> import numpy as np
+    >>> s = periodic_spline(np.linspace(0, 2 * np.pi, 9), np.cos(np.linspace(0, 2 * np.pi, 9)), 5)
+    >>> round(float(s(0.3)), 4), round(float(s(0.3 + 2 * np.pi)), 4), round(float(np.cos(0.3)), 4)
+    (0.9553, 0.9553, 0.9553)
+    """
+    x = np.asarray(x, dtype=float).ravel()
+    y = np.asarray(y, dtype=float).ravel()
+    k = int(degree)
+    if k % 2 == 0 or k < 1:
+        raise InputError(f"periodic spline degree must be odd, got {degree!r}; use 3 or 5")
+    n = x.size - 1
+    if n < k + 1 or y.size != x.size:
+        raise InputError(f"a periodic spline of degree {k} needs at least {k + 2} matching nodes, got {x.size} "
+                         f"abscissae and {y.size} values")
+    period = x[-1] - x[0]
+    t = np.concatenate([x[n - k:n] - period, x, x[1:k + 1] + period])
+    D = BSpline.design_matrix(x[:-1], t, k).toarray()
+    A = np.zeros((n, n))
+    for j in range(D.shape[1]):
+        A[:, j % n] += D[:, j]
+    c = np.linalg.solve(A, y[:-1])
+    pp = PPoly.from_spline(BSpline(t, np.concatenate([c, c[:k]]), k))
+    lo = int(np.searchsorted(pp.x, x[0]))
+    hi = int(np.searchsorted(pp.x, x[-1]))
+    return PPoly(pp.c[:, lo:hi].copy(), pp.x[lo:hi + 1].copy(), extrapolate="periodic")
 
 
 def _deg(x: float) -> float:
@@ -260,7 +314,8 @@ class DisplacementCurve:
 
     ``theta1``, ``theta2`` the nodes (N,) in travel order, first (0, 0), last the
     period end ``(2π s, 2π k)``; ``fixed`` the indices of the nodes that tuning must
-    not move; ``direction`` s; ``arm_turns`` k. Call it with any real θ1 (vectorised).
+    not move; ``direction`` s; ``arm_turns`` k; ``degree`` of the spline (3 or 5).
+    Call it with any real θ1 (vectorised).
     """
 
     theta1: np.ndarray
@@ -268,7 +323,8 @@ class DisplacementCurve:
     fixed: tuple[int, ...]
     direction: int
     arm_turns: int
-    spline: CubicSpline = field(repr=False)
+    spline: PPoly = field(repr=False)
+    degree: int = 3
 
     def __post_init__(self) -> None:
         for name in ("theta1", "theta2"):
@@ -309,9 +365,9 @@ class DisplacementCurve:
             return self
         if nu == 1:
             return self.slope
-        if nu in (2, 3):
+        if 2 <= nu <= self.degree:
             return lambda t, nu=nu: self.spline(np.asarray(t, dtype=float), nu)
-        raise InputError(f"derivative order {nu!r} is not available; ask for 0, 1, 2 or 3")
+        raise InputError(f"derivative order {nu!r} is not available; ask for 0 .. {self.degree}")
 
     def rate(self, theta1) -> np.ndarray:
         """r(θ1) = θ2'(θ1) / c: positive where the arm turns the right way (the total ratio is -1/(c r))."""
@@ -319,9 +375,9 @@ class DisplacementCurve:
 
     @property
     def bspline(self):
-        """The same periodic part g as a cubic B-spline (``scipy.interpolate.BSpline``, periodic)."""
+        """The same periodic part g as a B-spline of the curve's degree (``scipy.interpolate.BSpline``, periodic)."""
         x, g = self._ascending()
-        return make_interp_spline(x, g, k=3, bc_type="periodic")
+        return make_interp_spline(x, g, k=self.degree, bc_type="periodic")
 
     def _ascending(self) -> tuple[np.ndarray, np.ndarray]:
         g = self.theta2 - self.mean_slope * self.theta1
@@ -350,7 +406,16 @@ class DisplacementCurve:
             raise InputError(f"expected {len(self.free)} free ordinates, got {v.size}; give one theta2 per free node")
         y = np.array(self.theta2)
         y[list(self.free)] = v
-        return displacement_curve(self.theta1, y, fixed=self.fixed)
+        return displacement_curve(self.theta1, y, fixed=self.fixed, degree=self.degree)
+
+    def with_nodes(self, theta1=None, theta2=None) -> "DisplacementCurve":
+        """The same curve (fixed nodes, degree) through other node abscissae and/or ordinates (rad, travel order)."""
+        return displacement_curve(self.theta1 if theta1 is None else theta1,
+                                  self.theta2 if theta2 is None else theta2, fixed=self.fixed, degree=self.degree)
+
+    def with_degree(self, degree: int) -> "DisplacementCurve":
+        """The spline of another degree through the same nodes."""
+        return displacement_curve(self.theta1, self.theta2, fixed=self.fixed, degree=degree)
 
     def degrees(self) -> list[dict]:
         """The nodes as rows for a report (1-based node numbers, degrees)."""
@@ -358,8 +423,8 @@ class DisplacementCurve:
                 for i, (a, b) in enumerate(zip(self.theta1, self.theta2))]
 
 
-def displacement_curve(theta1, theta2, *, fixed: Sequence[int] | None = None) -> DisplacementCurve:
-    """The gear-periodic cubic spline through nodes in travel order (rad).
+def displacement_curve(theta1, theta2, *, fixed: Sequence[int] | None = None, degree: int = 3) -> DisplacementCurve:
+    """The gear-periodic spline of ``degree`` (3: the paper's cubic, 5: quintic) through nodes in travel order (rad).
 
     ``theta1`` strictly monotone from 0 to ``±2π`` (its sign is the carrier's
     direction), ``theta2`` from 0 to a whole number of turns (θ2's change per
@@ -400,40 +465,53 @@ def displacement_curve(theta1, theta2, *, fixed: Sequence[int] | None = None) ->
         x, g = x[::-1], g[::-1]
     g = np.array(g)
     g[-1] = g[0] = 0.0
-    spline = CubicSpline(x, g, bc_type="periodic", extrapolate="periodic")
-    return DisplacementCurve(theta1=t, theta2=y, fixed=fixed, direction=s, arm_turns=int(k), spline=spline)
+    if degree not in DEGREES:
+        raise InputError(f"spline degree {degree!r} is not available; use 3 (the paper's cubic) or 5 (quintic: "
+                         "pitch curves of continuous curvature)")
+    if degree == 3:
+        spline = CubicSpline(x, g, bc_type="periodic", extrapolate="periodic")
+    else:
+        if t.size < degree + 2:
+            raise InputError(f"a quintic displacement curve needs at least {degree + 2} nodes, got {t.size}; "
+                             "add nodes or use degree 3")
+        spline = periodic_spline(x, g, degree)
+    return DisplacementCurve(theta1=t, theta2=y, fixed=fixed, direction=s, arm_turns=int(k), spline=spline,
+                             degree=int(degree))
 
 
-def linear_law_curve(joint_angles, added: Sequence[int] = PAPER_ADDED, *, arm_turns: int | None = None) -> DisplacementCurve:
+def linear_law_curve(joint_angles, added: Sequence[int] = PAPER_ADDED, *, arm_turns: int | None = None,
+                     degree: int = 3) -> DisplacementCurve:
     """The paper's starting curve: key nodes from the joint angles plus the linear-law nodes."""
     key = key_nodes(joint_angles, arm_turns=arm_turns)
     t1, t2, fixed = linear_law(key, added)
-    return displacement_curve(t1, t2, fixed=fixed)
+    return displacement_curve(t1, t2, fixed=fixed, degree=degree)
 
 
 def monotonicity(curve: DisplacementCurve, min_rate: float = 0.0) -> Monotonicity:
     """The exact minimum of the rate ``r = θ2'/c`` on every knot interval.
 
-    On each interval of the spline θ2' is a quadratic ``c + g'``; its minimum is at
-    an end point or at the vertex. Intervals are reported in travel order, node
-    numbers 1-based.
+    On each interval of the spline θ2' = c + g' is a polynomial (quadratic for the
+    cubic, quartic for the quintic); its minimum is at an end point or at a real root
+    of g'' inside the interval. Intervals are reported in travel order, node numbers 1-based.
     """
     sp = curve.spline
     x = sp.x
     c = curve.mean_slope
+    k = sp.c.shape[0] - 1
     res = []
     for j in range(len(x) - 1):
         h = x[j + 1] - x[j]
-        a3, a2, a1, _ = sp.c[:, j]
-        # g'(x_j + τ) = 3 a3 τ² + 2 a2 τ + a1; rate = (c + g') / c
+        coef = sp.c[:, j]  # g(x_j + τ) = sum coef[m] τ^(k - m)
+        d1 = np.polyder(coef)
         cand = [0.0, h]
-        if a3 != 0.0:
-            tv = -a2 / (3.0 * a3)
-            if 0.0 < tv < h:
-                cand.append(tv)
-        vals = [(c + 3 * a3 * tau * tau + 2 * a2 * tau + a1) / c for tau in cand]
-        m = int(np.argmin(vals))
-        res.append((x[j], x[j + 1], x[j] + cand[m], float(vals[m])))
+        if k >= 2:
+            d2 = np.polyder(d1)
+            if np.any(d2 != 0.0):
+                r = np.roots(d2)
+                cand += [float(z.real) for z in r if abs(z.imag) <= 1e-12 * max(1.0, abs(z)) and 0.0 < z.real < h]
+        vals = [(c + float(np.polyval(d1, tau))) / c for tau in cand]
+        mi = int(np.argmin(vals))
+        res.append((x[j], x[j + 1], x[j] + cand[mi], float(vals[mi])))
     n = len(x) - 1
     rows = []
     for j, (a, b, tm, v) in enumerate(res):
@@ -463,6 +541,8 @@ def check_monotone(curve: DisplacementCurve, min_rate: float = 0.0) -> Monotonic
 __all__ = [
     "TWO_PI",
     "PAPER_ADDED",
+    "DEGREES",
+    "periodic_spline",
     "KeyNodes",
     "key_nodes",
     "fixed_indices",

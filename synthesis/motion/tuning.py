@@ -153,7 +153,7 @@ class _Problem:
     def curve(self, y) -> DisplacementCurve:
         v = np.array(self.base.theta2)
         v[self.free] = y
-        return displacement_curve(self.base.theta1, v, fixed=self.base.fixed)
+        return self.base.with_nodes(theta2=v)
 
     def eval(self, y):
         key = np.asarray(y, dtype=float).tobytes()
