@@ -264,7 +264,9 @@ def test_every_check_row_is_consistent_and_json_ready(design):
     for r in rows:
         assert set(r) == {"name", "checks"}
         for c in r["checks"]:
-            assert set(c) == {"name", "value", "limit", "pass"}
+            assert set(c) == {"name", "value", "limit", "pass", "margin"}
+            if c["margin"] is not None and abs(c["margin"]) > 1e-6:
+                assert (c["margin"] > 0) == c["pass"], c
             if c["limit"].startswith(("<=", ">=")):
                 op, num = c["limit"].split()[:2]
                 # the limit is printed to 4 significant digits: decide only clear cases

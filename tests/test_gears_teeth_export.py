@@ -84,7 +84,7 @@ def test_checks_rows_and_limits(circular):
     tp, m, z = circular
     checks = check_planar_pair(tp.pair, teeth_driver=z)
     rows = checks.rows()
-    assert all(set(r) == {"name", "value", "limit", "pass"} for r in rows)
+    assert all(set(r) == {"name", "value", "limit", "pass", "margin"} for r in rows)
     assert checks["module_mm"].value == pytest.approx(m, rel=1e-9)
     # undercut limit of a 20 deg rack: rho >= m / sin^2(20 deg) = 8.55 m (z_min = 17.1)
     assert checks["undercut_driver_mm"].limit == f">= {m / math.sin(math.radians(20)) ** 2:.4g}"

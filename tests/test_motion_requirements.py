@@ -154,9 +154,9 @@ def test_requirement_6_pushing_angle_and_lateral_angle():
     R = np.tile(np.eye(3), (13, 1, 1))
     R[7] = Rz(math.radians(-47.0)) @ Rx(math.radians(12.0))
     t = thirteen(rotations=R)
-    r = pushing_angle(t, Scene.simple(), Criteria(pushing_offset_deg=0.0))
+    r = pushing_angle(t, Scene.simple())  # default: psi itself, the definition of the clamping angle
     assert abs(math.degrees(r.value) - 47.0) < 1e-12 and r.passed and abs(math.degrees(r.margin) - 2.0) < 1e-12
-    r = pushing_angle(t, Scene.simple())  # default: Table 2's reading, psi - 15 deg
+    r = pushing_angle(t, Scene.simple(), Criteria(pushing_offset_deg=15.0))  # Table 2's reading, psi - 15 deg
     assert abs(math.degrees(r.value) - 62.0) < 1e-12 and abs(math.degrees(r.margin) - 3.0) < 1e-12
     b = pushing_lateral_angle(t, Scene.simple())
     assert abs(math.degrees(b.value) - 12.0) < 1e-12 and b.passed and abs(math.degrees(b.margin) - 8.0) < 1e-12
@@ -208,13 +208,13 @@ def test_evaluate_table_and_dicts():
     expected = {"arm_clearance": math.sqrt(470.0 ** 2 + 1.0),  # tip (30, 0, 1) to the bar
                 "clamping_angle": 9.0, "clamping_lateral_displacement": 1.0,
                 "extracting_length": math.sqrt(30 ** 2 + 100 ** 2 + 9 ** 2), "box_clearance": 100.0,
-                "pushing_angle": 35.0, "pushing_lateral_angle": 5.0, "lateral_offset": 50.0,
+                "pushing_angle": 20.0, "pushing_lateral_angle": 5.0, "lateral_offset": 50.0,
                 "trajectory_height": 300.0}
     for d in tab.as_dicts():
         assert abs(d["value"] - expected[d["name"]]) < 1e-9, d
-    assert tab.failed == ("pushing_angle",)  # |-20 - 15| = 35 deg, outside [45, 65]
+    assert tab.failed == ("pushing_angle",)  # |-20| = 20 deg, outside [45, 65]
     assert not tab.all_passed
-    assert abs(tab["pushing_angle"].as_dict()["margin"] + 10.0) < 1e-9
+    assert abs(tab["pushing_angle"].as_dict()["margin"] + 25.0) < 1e-9
     assert "| 6 | pushing_angle |" in tab.markdown()
 
 

@@ -88,6 +88,6 @@ def test_seed002_report_command_prints_the_tables(seed002_result):
                                                                        maxiter=20, root_distance=SEED002_PLANE_N))
     assert "carrier direction s = -1, arm turns per period k = +1" in text
     assert "| 13 | -360.0000 | 360.0000 | 0.0000 | yes |" in text
-    assert "| 6 | pushing_angle | [45, 65] deg | 69.375 |" in text
+    assert "| 6 | pushing_angle | [45, 65] deg | 54.375 |" in text  # |psi at T3|, the definition of alpha1
     with pytest.raises(InputError, match="mechanism 3 does not exist"):
         seed002_motion_report(seed002_result, mechanism=2)

@@ -65,8 +65,19 @@ class DesignResult:
 
     @property
     def passed(self) -> bool:
-        waived = set(self.spec.requirements["waive"])
-        return all(r.passed or r.name in waived for r in self.table.rows)
+        """Every requirement passes (a waiver never makes a failing requirement pass)."""
+        return all(r.passed for r in self.table.rows)
+
+    @property
+    def waived(self) -> tuple[str, ...]:
+        """The failing requirements the design file waives (reported in their own field)."""
+        w = set(self.spec.requirements["waive"])
+        return tuple(r.name for r in self.table.rows if not r.passed and r.name in w)
+
+    @property
+    def passed_with_waivers(self) -> bool:
+        """Every requirement passes or is waived by the design file."""
+        return all(r.passed or r.name in self.waived for r in self.table.rows)
 
     def requirement_rows(self, table=None) -> list[dict]:
         table = self.table if table is None else table
@@ -103,6 +114,8 @@ class DesignResult:
             "requirements": self.requirement_rows(),
             "requirements_before": self.requirement_rows(self.table_before),
             "requirements_passed": self.passed,
+            "requirements_waived": list(self.waived),
+            "requirements_passed_with_waivers": self.passed_with_waivers,
             "tuning": None if self.tuning is None else {
                 "tau": self.tuning.tau, "limiting": list(self.tuning.limiting), "at_floor": list(self.tuning.at_floor),
                 "starts": self.tuning.starts, "evaluations": self.tuning.evaluations,

@@ -150,16 +150,21 @@ def seed002_reproduction(synthesis, *, index: int = 0, plane_n: float = SEED002_
     psi = [math.degrees(float(paw_yaw(x))) for x in T]
     beta = math.degrees(float(lateral_angle(T[2])))
     off = ARM_DESIGN_ANGLE_DEG
+    one = ("one definition for all four (the requirements' own): the paw yaw psi, which gives alpha1 and beta "
+           "as printed")
     for label, paper, ours, note in (
             ("clamping angle alpha1 (deg, Table 2)", TABLE2_THEORETICAL_DEG["clamping"], psi[0],
-             "paw yaw psi at T1 (definition A)"),
-            ("extracting angle alpha2 (deg, Table 2)", TABLE2_THEORETICAL_DEG["extracting"], psi[1] - off,
-             "psi at T2 minus the arm's 15 deg design angle (definition B)"),
-            ("pushing angle alpha3 (deg, Table 2)", TABLE2_THEORETICAL_DEG["pushing"], abs(psi[2] - off),
-             "|psi at T3 - 15 deg| (definition B); it lies outside the paper's own range [45, 65]"),
+             f"psi at T1; {one}"),
+            ("extracting angle alpha2 (deg, Table 2)", TABLE2_THEORETICAL_DEG["extracting"], psi[1],
+             f"psi at T2; the printed value is psi - 15 deg = {psi[1] - off:.2f} (the arm's design angle "
+             "subtracted), a second definition that would make alpha1 -5.56"),
+            ("pushing angle alpha3 (deg, Table 2)", TABLE2_THEORETICAL_DEG["pushing"], abs(psi[2]),
+             f"|psi at T3|, the value requirement 6 checks ([45, 65]: it passes); the printed 69.37 is "
+             f"|psi - 15 deg| = {abs(psi[2] - off):.2f}, outside the paper's own range, and does not reproduce "
+             "under the one definition"),
             ("lateral angle beta (deg, Table 2)", TABLE2_THEORETICAL_DEG["lateral"], beta, "asin(R21) at T3")):
         row(label, paper, round(ours, 4), 0.006, abs(ours - paper) <= 0.006,
-            note + "; no single definition gives all four (docs/posture_and_plane_n.md)")
+            note + " (docs/posture_and_plane_n.md)")
     if tuning is not None:
         tab = tuning.after.table
         row("displacement curve after tuning (Figs. 6-10)", None,

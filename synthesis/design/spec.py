@@ -121,8 +121,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "box_section": Key("int2", [4, 8], "requirement 5: section of points over which the box clearance counts",
                            _range_pair),
         "pushing_range_deg": Key("float2", [45.0, 65.0], "requirement 6: pushing angle range", _range_pair),
-        "pushing_offset_deg": Key("float", 15.0, "requirement 6: subtracted from the paw yaw (15: Table 2's "
-                                                 "reading; 0: the same definition as the clamping angle)"),
+        "pushing_offset_deg": Key("float", 0.0, "requirement 6: subtracted from the paw yaw (0: the definition of "
+                                                "the clamping angle, which reproduces alpha1 and beta; 15: Table 2's "
+                                                "reading of alpha3)"),
         "lateral_angle_max_deg": Key("float", 20.0, "requirement 6: lateral angle of pushing", _pos),
         "lateral_offset_mm": Key("float", 50.0, "requirement 7: lateral offset h", _pos),
         "lateral_offset_tol_mm": Key("float", 5.0, "requirement 7: accepted deviation from h", _pos),

@@ -63,13 +63,20 @@ SEED002_PLANE_N = 493.4847
 class GearTrainOptions:
     """Settings of :func:`gear_train_for` (mm, degrees where the name says so).
 
-    Split: ``strategy``, ``weight``, ``intermediate_turns`` (:func:`~synthesis.gears.ratio.split_ratio`).
+    Split: ``strategy``, ``weight``, ``split_coefficients`` (``"fourier"``), ``intermediate_turns``
+    (:func:`~synthesis.gears.ratio.split_ratio`).
     Placement: ``plane_n`` (mm from B along F, seed 002 §4.1), ``apex_offset`` (mm along W
     from P1), ``gear_top`` (height of the highest gear point along F from plane N; None:
-    as high as the arm allows), ``layer_gap``, ``box_margin``.
+    as high as the arm allows), ``sphere_radius`` (the bevel pitch sphere, mm; overrides
+    ``gear_top``: a smaller sphere makes smaller bevel gears), ``layer_gap``, ``box_margin``.
     Teeth: ``module_min``, ``pressure_angle_deg``, ``addendum``/``dedendum`` (coefficients
     of m), ``planar_face_width``, ``bevel_face_width`` (along the generatrix), ``bore_radius``.
+    Teeth and shifts: ``planar_teeth``/``bevel_teeth`` (driver tooth counts; None: the most
+    with module >= ``module_min``), ``planar_shift``/``bevel_shift`` (profile shift x of each
+    pair's driver; the driven gear gets -x, a V-zero pair), ``backlash`` (mm, circumferential, when
+    the teeth are cut).
     Check limits: ``max_pressure_deviation_deg``, ``hub_radius``, ``shaper_teeth``,
+    ``tip_thickness_min`` (coefficient of m), ``contact_ratio_min``,
     ``closure_tol`` (rad); box: ``wall``, ``arm_radius`` (the arm body, 10 mm as in the
     motion requirements), ``running_clearance``.
     ``cut_teeth``: generate the planar teeth (about 1.5 s) for the DXF/STL files.
@@ -78,6 +85,7 @@ class GearTrainOptions:
     plane_n: float = SEED002_PLANE_N
     strategy: str = "geometric"
     weight: float = 0.5
+    split_coefficients: tuple = ()
     intermediate_turns: int | str = 1
     apex_offset: float = 0.0
     module_min: float = 2.5
@@ -97,7 +105,15 @@ class GearTrainOptions:
     layer_gap: float = 3.0
     box_margin: float = 1.0
     gear_top: float | None = None
+    sphere_radius: float | None = None
     cut_teeth: bool = True
+    planar_teeth: int | None = None
+    bevel_teeth: int | None = None
+    planar_shift: float = 0.0
+    bevel_shift: float = 0.0
+    backlash: float = 0.0
+    tip_thickness_min: float = 0.25
+    contact_ratio_min: float = 1.2
 
     def __post_init__(self) -> None:
         positive = ("module_min", "planar_face_width", "bevel_face_width", "bore_radius", "addendum", "dedendum",
@@ -112,8 +128,19 @@ class GearTrainOptions:
                 raise InputError(f"gear option {name} = {v!r} must be a number >= 0 mm")
         if not (isinstance(self.plane_n, (int, float)) and math.isfinite(self.plane_n)):
             raise InputError(f"plane_n = {self.plane_n!r} must be a distance in mm from B along F")
+        if self.sphere_radius is not None and not (math.isfinite(self.sphere_radius) and self.sphere_radius > 0):
+            raise InputError(f"sphere_radius = {self.sphere_radius!r} must be the bevel pitch-sphere radius in mm "
+                             "(> 0), or None for the largest the arm allows")
         if self.gear_top is not None and not math.isfinite(self.gear_top):
             raise InputError(f"gear_top = {self.gear_top!r} must be a height in mm along F from plane N, or None")
+        for name in ("planar_shift", "bevel_shift"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and -1.0 < v < 1.0):
+                raise InputError(f"gear option {name} = {v!r} must be a profile shift in (-1, 1) (coefficient of m)")
+        for name in ("planar_teeth", "bevel_teeth"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, np.integer)) and v >= 3):
+                raise InputError(f"gear option {name} = {v!r} must be a whole tooth count >= 3, or None")
 
 
 @dataclass(frozen=True, eq=False)
@@ -364,11 +391,15 @@ def gear_train_for(mechanism, curve, options: GearTrainOptions = GearTrainOption
     F, B, W1, P1, tip = _mechanism_parts(mechanism)
     total, curve_obj = _total_of(curve)
     split = split_ratio(total, o.strategy, weight=o.weight, intermediate_turns=o.intermediate_turns,
-                        closure_tol=o.closure_tol)
+                        closure_tol=o.closure_tol, coefficients=o.split_coefficients)
     base = place_train(F, B, W1, P1, o.plane_n, apex_offset=o.apex_offset)
     planar = planar_pair(split.stage1, base.centre_distance)
     planar_props = (pitch_curve_properties(planar, "driver"), pitch_curve_properties(planar, "driven"))
-    z1, z1b = _tooth_counts(planar_props[0].arc_length, planar_props[1].arc_length, o.module_min)
+    if o.planar_teeth is None:
+        z1, z1b = _tooth_counts(planar_props[0].arc_length, planar_props[1].arc_length, o.module_min)
+    else:
+        z1 = int(o.planar_teeth)
+        z1b = int(round(z1 * planar_props[1].arc_length / planar_props[0].arc_length))
     m1 = planar_props[0].arc_length / (math.pi * z1)
     bevel_unit = spherical_pair(split.stage2, base.alpha, 1.0)
     unit_length = spherical_properties(bevel_unit, "driver", n=512).arc_length  # length on the unit sphere
@@ -376,7 +407,10 @@ def gear_train_for(mechanism, curve, options: GearTrainOptions = GearTrainOption
     turns_ratio = bevel_unit.driven_turns  # planet turns per turn of gear II: length ratio L_planet / L_II = 1 / that
 
     def bevel_module(R):
-        z, _ = _tooth_counts(unit_length * R, unit_length * R / turns_ratio, o.module_min)
+        if o.bevel_teeth is None:
+            z, _ = _tooth_counts(unit_length * R, unit_length * R / turns_ratio, o.module_min)
+        else:
+            z = int(o.bevel_teeth)
         return z, unit_length * R / (math.pi * z)
 
     def build(R, planar_offset):
@@ -413,7 +447,12 @@ def gear_train_for(mechanism, curve, options: GearTrainOptions = GearTrainOption
                         planar_face_width=o.planar_face_width, bevel_face_width=o.bevel_face_width, wall=o.wall)
 
     need = o.arm_radius + o.running_clearance + o.box_margin
-    if o.gear_top is not None:
+    if o.sphere_radius is not None:
+        R = float(o.sphere_radius)
+        _, m2 = bevel_module(R)
+        lo, _ = _bevel_tip_heights(build(R, base.planar_offset), o.addendum * m2, o.bevel_face_width)
+        poff = lo - o.layer_gap - 0.5 * o.planar_face_width
+    elif o.gear_top is not None:
         R, poff = layout(o.gear_top)
     else:
         R, poff = layout(0.0)
@@ -435,10 +474,13 @@ def gear_train_for(mechanism, curve, options: GearTrainOptions = GearTrainOption
     box = box_of(train)
     kw = dict(module_min=o.module_min, pressure_angle_deg=o.pressure_angle_deg, addendum=o.addendum,
               dedendum=o.dedendum, max_pressure_deviation_deg=o.max_pressure_deviation_deg,
-              hub_radius=o.hub_radius, shaper_teeth=o.shaper_teeth, closure_tol=o.closure_tol)
+              hub_radius=o.hub_radius, shaper_teeth=o.shaper_teeth, closure_tol=o.closure_tol,
+              tip_thickness_min=o.tip_thickness_min, contact_ratio_min=o.contact_ratio_min)
     checks = (
-        check_planar_pair(planar, teeth_driver=z1, properties=planar_props, **kw),
-        check_spherical_pair(train.bevel, teeth_driver=z2, properties=bevel_props, **kw),
+        check_planar_pair(planar, teeth_driver=z1, properties=planar_props,
+                          profile_shift=(o.planar_shift, -o.planar_shift), **kw),
+        check_spherical_pair(train.bevel, teeth_driver=z2, properties=bevel_props,
+                             profile_shift=(o.bevel_shift, -o.bevel_shift), **kw),
         check_gear_box(train, tip, box, arm_radius=o.arm_radius, running_clearance=o.running_clearance),
     )
     toothed = None

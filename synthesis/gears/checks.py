@@ -8,11 +8,22 @@ Every check is a :class:`Check`; :meth:`GearChecks.rows` lists them as
 * ``module_mm >= 2.5``: seed 000, design condition (2) (bending strength of the root).
 * ``teeth_<gear>``: the pitch-curve length over ``pi m`` must be a whole number
   (value = that number; pass when within 1e-6 of an integer).
-* ``undercut_<gear>_mm``: a rack of addendum ``ha* m`` and pressure angle alpha0
-  does not undercut a convex stretch of radius of curvature rho when
-  ``rho sin^2 alpha0 >= ha* m`` (the non-circular form of z_min = 2 ha*/sin^2 alpha0 = 17;
-  Litvin, *Noncircular Gears*, §7.5); value = smallest convex rho, limit = ``ha* m / sin^2 alpha0``.
+* ``undercut_<gear>_mm``: a rack of addendum ``ha* m`` and pressure angle alpha0, shifted
+  outwards by ``x m`` (profile shift x), does not undercut a convex stretch of radius of
+  curvature rho when ``rho sin^2 alpha0 >= (ha* - x) m`` (the non-circular form of
+  z_min = 2 (ha* - x)/sin^2 alpha0, 17 for x = 0; Litvin, *Noncircular Gears*, §7.5);
+  value = smallest convex rho, limit = ``(ha* - x) m / sin^2 alpha0``.
   Bevel gears use the Tredgold-equivalent radius (1/geodesic curvature).
+* ``tip_thickness_<gear>_mm``: the tooth's thickness at its tip circle on the equivalent
+  spur gear of the smallest convex rho (pitch radius rho, ``z = 2 rho/m``):
+  ``s_a = 2 r_a (s/(2 rho) + inv alpha0 - inv alpha_a)``, ``s = m (pi/2 + 2 x tan alpha0)``,
+  ``r_a = rho + (ha* + x) m``, ``cos alpha_a = rho cos alpha0 / r_a`` (ISO 21771 / Niemann);
+  limit ``0.25 m`` (a pointed tooth breaks; the usual guideline is 0.2-0.4 m).
+* ``contact_ratio_equivalent_<pair>`` (pair checks): the smallest transverse contact ratio of the
+  equivalent spur gears at the contact point over a turn, whose pitch radii are the two pitch
+  curves' radii of curvature there (an internal gear where one is concave; Litvin's
+  approximation for non-circular gears): ``[sqrt(ra1^2 - rb1^2) + sqrt(ra2^2 - rb2^2) -
+  (rho1 + rho2) sin alpha0] / (pi m cos alpha0)``; limit 1.2.
 * ``concave_<gear>_mm``: a concave stretch can be cut only by a shaper whose pitch
   radius is below its |rho|; value = smallest concave |rho| (inf if convex), limit
   = shaper pitch radius ``z_c m / 2`` (``z_c = 20`` by default).
@@ -20,7 +31,16 @@ Every check is a :class:`Check`; :meth:`GearChecks.rows` lists them as
   ``alpha0 +- (90 deg - mu)``; value = the largest ``|90 deg - mu|``, limit 30 deg
   (keeps the working pressure angle below 50 deg for a 20 deg rack).
 * ``pitch_radius_min_<gear>_mm``: smallest pitch radius, limit = ``hub_radius +
-  dedendum * m`` (room for the hub or shaft under the roots; hub_radius 10 mm by default).
+  (dedendum - x) * m`` (room for the hub or shaft under the roots; hub_radius 10 mm by default).
+
+Profile shifts come in pairs ``(x_driver, x_driven)`` with ``x_driver + x_driven = 0`` (a
+"V-zero" pair): the rolling pitch curves, the centre distance and the working pressure
+angle stay those of the unshifted pair, so the shift moves tooth strength between the two
+gears without touching the kinematics. A pair with another sum would need its pitch curves
+re-derived for the operating centre distance and is refused.
+
+Every check has a normalised margin (:attr:`Check.normalized_margin`): ``(value - limit) / |limit|``
+for a lower bound, ``(limit - value) / |limit|`` for an upper one, > 0 when it passes.
 
 Gear-box clearance needs the whole mechanism (the arm and both trains), so it is
 checked in :mod:`synthesis.gears.box` (:func:`~synthesis.gears.box.check_gear_box`).
@@ -28,6 +48,7 @@ checked in :mod:`synthesis.gears.box` (:func:`~synthesis.gears.box.check_gear_bo
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +57,9 @@ from scipy import optimize
 from ..errors import InputError
 from .planar import PlanarPair, pitch_curve_properties
 from .spherical import SphericalPair, spherical_properties
+
+
+_BOUND = re.compile(r"^\s*(>=|<=)\s*([-+]?[0-9.]+(?:[eE][-+]?[0-9]+)?)\s*$")
 
 
 @dataclass(frozen=True)
@@ -47,9 +71,25 @@ class Check:
     limit: str
     passed: bool
     note: str = ""
+    bound: float | None = None  # the limit's exact number (``limit`` prints it rounded); parsed from it if None
+
+    @property
+    def normalized_margin(self) -> float | None:
+        """``(value - bound)/|bound|`` for ``">= bound"``, ``(bound - value)/|bound|`` for ``"<= bound"``; None for
+        a limit of another form (a whole tooth count). inf when the value is inf on the right side."""
+        m = _BOUND.match(self.limit)
+        if m is None:
+            return None
+        b = float(m.group(2)) if self.bound is None else float(self.bound)
+        v = float(self.value)
+        scale = abs(b) if b != 0 else 1.0
+        return (v - b) / scale if m.group(1) == ">=" else (b - v) / scale
 
     def row(self) -> dict:
-        return {"name": self.name, "value": float(self.value), "limit": self.limit, "pass": bool(self.passed)}
+        """``{"name", "value", "limit", "pass", "margin"}`` (margin None when it has none or is not finite)."""
+        mg = self.normalized_margin
+        return {"name": self.name, "value": float(self.value), "limit": self.limit, "pass": bool(self.passed),
+                "margin": mg if mg is not None and math.isfinite(mg) else None}
 
 
 @dataclass(frozen=True)
@@ -108,77 +148,181 @@ def _refined_min(func, angle: np.ndarray, values: np.ndarray) -> float:
     return float(min(values[k], res.fun)) if n > 2 else float(values[k])
 
 
+def involute(alpha):
+    """``inv alpha = tan alpha - alpha``."""
+    return np.tan(alpha) - alpha
+
+
+def undercut_limit(module: float, addendum: float, profile_shift: float, pressure_angle: float) -> float:
+    """Smallest convex radius of curvature (mm) a shifted rack cuts without undercut: ``(ha* - x) m / sin^2 alpha0``
+    (0 when ``x >= ha*``). ``undercut_limit(2.5, 1.0, 0.0, radians(20))`` = 21.37 mm, i.e. z_min = 17.1."""
+    return max(0.0, (addendum - profile_shift) * module) / math.sin(pressure_angle) ** 2
+
+
+def tip_thickness(rho, module: float, profile_shift: float, pressure_angle: float, addendum: float = 1.0):
+    """Tooth thickness at the tip circle (mm) of the equivalent spur gear of pitch radius ``rho`` (module docstring).
+
+    Vectorised in ``rho`` (> 0). Example: z = 20 (rho = 25 mm at m = 2.5), x = 0: 1.73 mm = 0.69 m.
+    """
+    rho = np.asarray(rho, dtype=float)
+    a0 = pressure_angle
+    s = module * (0.5 * math.pi + 2.0 * profile_shift * math.tan(a0))
+    ra = rho + (addendum + profile_shift) * module
+    aa = np.arccos(np.clip(rho * math.cos(a0) / ra, -1.0, 1.0))
+    return 2.0 * ra * (s / (2.0 * rho) + involute(a0) - involute(aa))
+
+
+def equivalent_contact_ratio(rho1, rho2, module: float, pressure_angle: float, addendum: float = 1.0,
+                             profile_shift=(0.0, 0.0)):
+    """Transverse contact ratio of the equivalent spur gears of pitch radii ``rho1``, ``rho2`` (mm; signed radii
+    of curvature of the two pitch curves at their contact, > 0 convex; one concave: an internal gear).
+
+    External: ``[sqrt(ra1^2 - rb1^2) + sqrt(ra2^2 - rb2^2) - (rho1 + rho2) sin a] / (pi m cos a)``; internal
+    (``rho2 < 0``, ring radius ``|rho2| > rho1``): ``[sqrt(ra1^2 - rb1^2) - sqrt(ra2^2 - rb2^2) + (|rho2| - rho1)
+    sin a] / (pi m cos a)`` with the ring's tips at ``|rho2| - (ha* + x2) m``. Two circles of 20 teeth, m = 2.5,
+    20 deg: 1.56 (ISO 21771).
+    """
+    r1 = np.asarray(rho1, dtype=float)
+    r2 = np.asarray(rho2, dtype=float)
+    swap = r1 < 0
+    r1, r2 = np.where(swap, r2, r1), np.where(swap, r1, r2)
+    x1, x2 = profile_shift
+    x1, x2 = np.where(swap, x2, x1), np.where(swap, x1, x2)
+    a = pressure_angle
+    ca, sa = math.cos(a), math.sin(a)
+    h1 = (addendum + x1) * module
+    h2 = (addendum + x2) * module
+    arm1 = np.sqrt(np.maximum((r1 + h1) ** 2 - (r1 * ca) ** 2, 0.0)) - r1 * sa
+    R2 = np.abs(r2)
+    ext = np.sqrt(np.maximum((R2 + h2) ** 2 - (R2 * ca) ** 2, 0.0)) - R2 * sa
+    inner = R2 - h2
+    internal = R2 * sa - np.sqrt(np.maximum(inner ** 2 - (R2 * ca) ** 2, 0.0))
+    arm2 = np.where(r2 >= 0, ext, internal)
+    return (arm1 + arm2) / (math.pi * module * ca)
+
+
 def _whole(name: str, count: float) -> Check:
     ok = abs(count - round(count)) <= 1e-6 and round(count) >= 3
     return Check(name, count, "whole, >= 3", ok)
 
 
 def _common(name_prefix, props, m, alpha0, addendum, dedendum, max_dev_deg, hub_radius, shaper_teeth,
-            rho_convex, rho_concave, r_min):
-    lim_u = addendum * m / math.sin(alpha0) ** 2
+            rho_convex, rho_concave, r_min, x=0.0, tip_min=0.25):
+    lim_u = undercut_limit(m, addendum, x, alpha0)
     lim_c = shaper_teeth * m / 2
     dev = math.degrees(props.max_pressure_deviation)
     a0 = math.degrees(alpha0)
-    lim_r = hub_radius + dedendum * m
+    lim_r = hub_radius + (dedendum - x) * m
+    rho_tip = min(rho_convex, 1e6)
+    s_a = float(tip_thickness(rho_tip, m, x, alpha0, addendum))
+    lim_t = tip_min * m
     return [
         _whole(f"teeth_{name_prefix}", props.arc_length / (math.pi * m)),
         Check(f"undercut_{name_prefix}_mm", rho_convex, f">= {lim_u:.4g}", rho_convex >= lim_u,
-              "smallest convex radius of curvature"),
+              f"smallest convex radius of curvature; profile shift x = {x:+.3f}", lim_u),
         Check(f"concave_{name_prefix}_mm", rho_concave, f">= {lim_c:.4g}", rho_concave >= lim_c,
-              "smallest concave |radius of curvature|; inf = convex"),
+              "smallest concave |radius of curvature|; inf = convex", lim_c),
         Check(f"pressure_angle_{name_prefix}_deg", dev, f"<= {max_dev_deg:g}", dev <= max_dev_deg,
-              f"working pressure angle {a0 - dev:.2f} .. {a0 + dev:.2f} deg"),
-        Check(f"pitch_radius_min_{name_prefix}_mm", r_min, f">= {lim_r:.4g}", r_min >= lim_r),
+              f"working pressure angle {a0 - dev:.2f} .. {a0 + dev:.2f} deg", max_dev_deg),
+        Check(f"pitch_radius_min_{name_prefix}_mm", r_min, f">= {lim_r:.4g}", r_min >= lim_r, "", lim_r),
+        Check(f"tip_thickness_{name_prefix}_mm", s_a, f">= {lim_t:.4g}", s_a >= lim_t,
+              f"at the smallest convex radius of curvature ({rho_tip:.2f} mm), x = {x:+.3f}", lim_t),
     ]
+
+
+def _shifts(profile_shift) -> tuple[float, float]:
+    try:
+        x1, x2 = (float(v) for v in profile_shift)
+    except (TypeError, ValueError):
+        raise InputError(f"profile_shift must be (x_driver, x_driven), got {profile_shift!r}") from None
+    if not (math.isfinite(x1) and math.isfinite(x2)) or abs(x1 + x2) > 1e-9:
+        raise InputError(f"profile shifts ({x1:g}, {x2:g}) must be finite and sum to 0 (a V-zero pair keeps the "
+                         "pitch curves and the centre distance); give (x, -x)")
+    if not -1.0 < x1 < 1.0:
+        raise InputError(f"profile shift {x1:g} is outside (-1, 1); use |x| < 1 (0.5 is already large)")
+    return x1, x2
+
+
+def _contact_check(name: str, rho_driver, rho_driven, m, alpha0, addendum, shifts, limit: float) -> Check:
+    eps = equivalent_contact_ratio(rho_driver, rho_driven, m, alpha0, addendum, shifts)
+    v = float(np.min(eps))
+    return Check(name, v, f">= {limit:g}", v >= limit,
+                 f"equivalent spur gears at the contact over a turn; mean {float(np.mean(eps)):.3f}")
 
 
 def check_planar_pair(pair: PlanarPair, *, teeth_driver: int | None = None, module: float | None = None,
                       name: str = "stage1_planar", module_min: float = 2.5, pressure_angle_deg: float = 20.0,
                       addendum: float = 1.0, dedendum: float = 1.25, max_pressure_deviation_deg: float = 30.0,
                       hub_radius: float = 10.0, shaper_teeth: int = 20, closure_tol: float = 1e-9,
-                      properties=None) -> GearChecks:
+                      properties=None, profile_shift=(0.0, 0.0), tip_thickness_min: float = 0.25,
+                      contact_ratio_min: float = 1.2) -> GearChecks:
     """All checks of a planar pair for a driver tooth count (or a module).
 
     ``properties``: the pair's ``(driver, driven)`` :class:`~synthesis.gears.planar.PitchCurveProperties`
-    if already computed (they are computed here otherwise).
+    if already computed (they are computed here otherwise); ``profile_shift`` ``(x, -x)``;
+    ``tip_thickness_min`` (coefficient of m), ``contact_ratio_min`` the limits of those checks.
     """
+    from .planar import _driven_derivatives, polar_curvature
+
+    shifts = _shifts(profile_shift)
     d, v = properties if properties is not None else (pitch_curve_properties(pair, "driver"),
                                                        pitch_curve_properties(pair, "driven"))
     m = _module_and_teeth(d.arc_length, teeth_driver, module)
     alpha0 = math.radians(pressure_angle_deg)
     checks = [Check("closure_rad", abs(pair.closure_error), f"<= {closure_tol:g}",
                     abs(pair.closure_error) <= closure_tol),
-              Check("module_mm", m, f">= {module_min:g}", m >= module_min - 1e-12)]
-    for label, props, radius in (("driver", d, pair.r1), ("driven", v, pair.r2)):
+              Check("module_mm", m, f">= {module_min:g}", m >= module_min - 1e-12, "", module_min)]
+    for (label, props, radius), x in zip((("driver", d, pair.r1), ("driven", v, pair.r2)), shifts):
         checks += _common(label, props, m, alpha0, addendum, dedendum, max_pressure_deviation_deg, hub_radius,
                           shaper_teeth, props.min_convex_radius_of_curvature,
-                          props.min_concave_radius_of_curvature, _refined_min(radius, props.angle, props.radius))
+                          props.min_concave_radius_of_curvature, _refined_min(radius, props.angle, props.radius),
+                          x, tip_thickness_min)
+    kd = d.curvature
+    kv = polar_curvature(*_driven_derivatives(pair, pair.phi2(d.angle)))  # the mate at the same contact
+    checks.append(_contact_check("contact_ratio_equivalent", _signed_radius(kd), _signed_radius(kv), m, alpha0,
+                                 addendum, shifts, contact_ratio_min))
     return GearChecks(gear=name, checks=tuple(checks))
+
+
+def _signed_radius(kappa) -> np.ndarray:
+    """Signed radius of curvature, with |rho| capped at 1e6 mm (a straight stretch)."""
+    k = np.asarray(kappa, dtype=float)
+    return np.where(np.abs(k) > 1e-6, 1.0 / np.where(k == 0, 1.0, k), 1e6)
 
 
 def check_spherical_pair(pair: SphericalPair, *, teeth_driver: int | None = None, module: float | None = None,
                          name: str = "stage2_nonconical", module_min: float = 2.5,
                          pressure_angle_deg: float = 20.0, addendum: float = 1.0, dedendum: float = 1.25,
                          max_pressure_deviation_deg: float = 30.0, hub_radius: float = 10.0,
-                         shaper_teeth: int = 20, closure_tol: float = 1e-9, properties=None) -> GearChecks:
+                         shaper_teeth: int = 20, closure_tol: float = 1e-9, properties=None,
+                         profile_shift=(0.0, 0.0), tip_thickness_min: float = 0.25,
+                         contact_ratio_min: float = 1.2) -> GearChecks:
     """All checks of a non-conical pair; the module is taken on the pitch sphere (outer end of the teeth).
 
-    ``properties``: the pair's ``(driver, driven)`` spherical curve properties if already computed.
+    ``properties``: the pair's ``(driver, driven)`` spherical curve properties if already computed;
+    other arguments as :func:`check_planar_pair`.
     """
+    from .spherical import _cone_derivs, geodesic_curvature
+
+    shifts = _shifts(profile_shift)
     d, v = properties if properties is not None else (spherical_properties(pair, "driver"),
                                                        spherical_properties(pair, "driven"))
     m = _module_and_teeth(d.arc_length, teeth_driver, module)
     alpha0 = math.radians(pressure_angle_deg)
     checks = [Check("closure_rad", abs(pair.closure_error), f"<= {closure_tol:g}",
                     abs(pair.closure_error) <= closure_tol),
-              Check("module_mm", m, f">= {module_min:g}", m >= module_min - 1e-12)]
+              Check("module_mm", m, f">= {module_min:g}", m >= module_min - 1e-12, "", module_min)]
     R = pair.sphere_radius
-    for label, props, delta in (("driver", d, pair.delta1), ("driven", v, pair.delta2)):
+    for (label, props, delta), x in zip((("driver", d, pair.delta1), ("driven", v, pair.delta2)), shifts):
         checks += _common(label, props, m, alpha0, addendum, dedendum, max_pressure_deviation_deg, hub_radius,
                           shaper_teeth, props.min_equivalent_radius, props.min_concave_equivalent_radius,
                           _refined_min(lambda x, f=delta: R * np.sin(f(x)), props.angle,
-                                       R * np.sin(props.cone_angle)))
+                                       R * np.sin(props.cone_angle)), x, tip_thickness_min)
+    kv = geodesic_curvature(*_cone_derivs(pair, "driven", pair.phi2(d.angle)), R)
+    checks.append(_contact_check("contact_ratio_equivalent", _signed_radius(d.geodesic_curvature),
+                                 _signed_radius(kv), m, alpha0, addendum, shifts, contact_ratio_min))
     return GearChecks(gear=name, checks=tuple(checks))
 
 
-__all__ = ["Check", "GearChecks", "check_planar_pair", "check_spherical_pair"]
+__all__ = ["Check", "GearChecks", "check_planar_pair", "check_spherical_pair", "undercut_limit", "tip_thickness",
+           "equivalent_contact_ratio", "involute"]

@@ -441,6 +441,7 @@ class StageSplit:
       once per period, ``1/n`` means the sun turns n times per turn of gears I/II).
     * ``planet_turns``: turns of the planet per carrier turn (fixed by the curve, 1 in seed 002).
     * ``closure_error``: stage-1 driven advance minus ``2 pi * intermediate_turns`` (rad).
+    * ``weight``, ``coefficients``: the split's parameters (``"geometric"``/``"fourier"``; see :func:`split_ratio`).
     """
 
     total: Ratio
@@ -451,13 +452,41 @@ class StageSplit:
     intermediate_turns: Fraction
     planet_turns: float
     closure_error: float
+    weight: float = 0.5
+    coefficients: tuple[float, ...] = ()
 
 
-_STRATEGIES = ("geometric", "planar_circular", "bevel_circular", "given")
+_STRATEGIES = ("geometric", "fourier", "planar_circular", "bevel_circular", "given")
+
+
+def fourier_terms(theta, coefficients) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``f(theta) = sum_k a_k cos(k theta) + b_k sin(k theta)`` and its first two derivatives.
+
+    ``coefficients = (a_1 .. a_K, b_1 .. b_K)`` (length 2K). The periodic part of the
+    log-ratio of stage 1 in the ``"fourier"`` split (:func:`split_ratio`).
+
+    >>> f, d1, d2 = fourier_terms(np.array([0.0]), (0.5, 0.0, 0.0, 0.25))
+    >>> float(f[0]), float(d1[0]), float(d2[0])
+    (0.5, 0.5, -0.5)
+    """
+    c = np.asarray(coefficients, dtype=float).ravel()
+    theta = np.asarray(theta, dtype=float)
+    if c.size == 0:
+        z = np.zeros_like(theta)
+        return z, z, z
+    if c.size % 2:
+        raise InputError(f"fourier split coefficients must be (a_1..a_K, b_1..b_K), an even count; got {c.size}")
+    K = c.size // 2
+    k = np.arange(1, K + 1, dtype=float)
+    kt = theta[..., None] * k
+    C, S = np.cos(kt), np.sin(kt)
+    a, b = c[:K], c[K:]
+    return C @ a + S @ b, (S * -k) @ a + (C * k) @ b, (C * -(k * k)) @ a + (S * -(k * k)) @ b
 
 
 def split_ratio(total, strategy: str = "geometric", *, weight: float = 0.5, stage1=None,
-                intermediate_turns: Fraction | int | str = 1, closure_tol: float = 1e-9) -> StageSplit:
+                intermediate_turns: Fraction | int | str = 1, closure_tol: float = 1e-9,
+                coefficients=()) -> StageSplit:
     """Split the total ratio into two stage ratios whose product is the total.
 
     Strategies (seed 002 §4.2 and its ref. [25] distribute the ratio over the two
@@ -466,6 +495,12 @@ def split_ratio(total, strategy: str = "geometric", *, weight: float = 0.5, stag
     * ``"geometric"``: ``i1 = c * i**weight``, ``i2 = i**(1-weight) / c``; with
       ``weight = 0.5`` each stage takes the square root of the total (the even
       geometric split), so both pairs vary equally. ``c`` is fixed by closure.
+    * ``"fourier"``: a smooth periodic split, ``ln i1 = ln c + weight ln i + f(theta1)``
+      with ``f`` the Fourier series of ``coefficients`` (:func:`fourier_terms`); ``f = 0``
+      is the geometric split. It lets the stage that can take a steep ratio take more
+      of it where the total is steep (the pressure angle of a pair grows with the
+      log-slope of its own ratio, weighted by ``i/(1+i)``); the co-design
+      (:mod:`synthesis.codesign`) chooses the coefficients.
     * ``"planar_circular"``: stage 1 is a pair of circles, ``i1 = 1/t`` (``t`` the
       intermediate turns per period), the bevel pair takes all the variation.
     * ``"bevel_circular"``: stage 2 is an ordinary bevel pair, ``i2 = t / t_P``
@@ -499,24 +534,37 @@ def split_ratio(total, strategy: str = "geometric", *, weight: float = 0.5, stag
     t_planet = total.turns_per_period
     f = total.func
 
-    if strategy == "geometric":
+    coef = tuple(float(v) for v in np.asarray(coefficients, dtype=float).ravel())
+    if strategy in ("geometric", "fourier"):
         if not (0.0 <= weight <= 1.0):
             raise InputError(f"split weight must be in [0, 1], got {weight!r}; 0.5 is the even split")
-        mean = _gl_period(lambda x: np.asarray(f(x), dtype=float) ** (-weight)) / TWO_PI
+        if strategy == "geometric":
+            coef = ()
+        elif not all(math.isfinite(v) for v in coef):
+            raise InputError(f"fourier split coefficients must be finite numbers, got {coef!r}")
+
+        def shape(x, w=weight, cf=coef):  # ln(i1 / c) and its derivatives 1, 2
+            i = np.asarray(f(x), dtype=float)
+            fx = fourier_terms(x, cf)
+            return w * np.log(i) + fx[0], i, fx
+
+        mean = _gl_period(lambda x: np.exp(-shape(x)[0])) / TWO_PI
         c = mean / t_f
 
         def d_geo(x, order, c=c, w=weight):
-            # ln i1 = ln c + w ln i: i1' = w L i1, i1'' = i1 ((w L)^2 + w L'), L = i'/i
-            i = np.asarray(f(x), dtype=float)
+            # ln i1 = ln c + w ln i + f: i1' = i1 (w L + f'), i1'' = i1 ((w L + f')^2 + w L' + f''), L = i'/i
+            lg, i, fx = shape(x)
             L = total.derivative(x, 1) / i
-            i1 = c * i ** w
+            i1 = c * np.exp(lg)
+            g1 = w * L + fx[1]
             if order == 1:
-                return w * L * i1
+                return g1 * i1
             dL = total.derivative(x, 2) / i - L * L
-            return i1 * ((w * L) ** 2 + w * dL)
+            return i1 * (g1 * g1 + w * dL + fx[2])
 
-        s1 = _build(lambda x, c=c, w=weight: c * np.asarray(f(x), dtype=float) ** w, TWO_PI,
-                    f"geometric split, weight {weight:g}", check_periodic=False,
+        label = f"geometric split, weight {weight:g}" if strategy == "geometric" else \
+            f"fourier split, weight {weight:g}, {len(coef) // 2} harmonics"
+        s1 = _build(lambda x, c=c: c * np.exp(shape(x)[0]), TWO_PI, label, check_periodic=False,
                     dfunc=d_geo if total.analytic_derivative else None, breakpoints=total.breakpoints)
     elif strategy == "planar_circular":
         s1 = _build(lambda x, c=1.0 / t_f: np.full(np.shape(x), c), TWO_PI,
@@ -574,7 +622,7 @@ def split_ratio(total, strategy: str = "geometric", *, weight: float = 0.5, stag
     stage2 = _StageTwoRatio(**{f.name: getattr(table, f.name) for f in fields(Ratio)}, stage1=s1, total=total)
     return StageSplit(total=total, stage1=s1, stage2=stage2, stage2_of_theta1=i2_theta,
                       strategy=strategy, intermediate_turns=t, planet_turns=t_planet,
-                      closure_error=float(closure))
+                      closure_error=float(closure), weight=float(weight), coefficients=coef)
 
 
 def _merge_bp(a: Ratio, b: Ratio):
@@ -618,5 +666,6 @@ __all__ = [
     "ratio_from_spline",
     "ratio_from_curve",
     "split_ratio",
+    "fourier_terms",
     "pitch_nodes",
 ]

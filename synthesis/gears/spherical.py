@@ -179,6 +179,28 @@ class SphericalCurveProperties:
         return float(self.sphere_radius * np.sin(self.cone_angle).min())
 
 
+def geodesic_curvature(delta, ddelta, d2delta, sphere_radius: float) -> np.ndarray:
+    """Geodesic curvature (1/mm) of a spherical curve given by its cone angle delta(phi) about an axis.
+
+    The curve ``x(phi) = R (sin d cos phi, sin d sin phi, cos d)``; ``k_g = (x' x x'') . x / (R |x'|^3)``,
+    > 0 where the curve bends towards its own axis (convex, like a circle of latitude seen from
+    its pole). It does not depend on phi itself (a turn about the axis), so it is written at phi = 0.
+    A circle of latitude (delta' = delta'' = 0) has ``k_g = cot(delta) / R``: its
+    Tredgold back-cone radius is ``R tan(delta)``.
+
+    >>> import numpy as np
+    >>> round(float(1 / geodesic_curvature(np.array(0.1), np.array(0.0), np.array(0.0), 500.0)), 6)
+    50.167252
+    """
+    d, dd, d2d = (np.asarray(v, dtype=float) for v in (delta, ddelta, d2delta))
+    s, C = np.sin(d), np.cos(d)
+    k = -s * dd * dd + C * d2d - s
+    ax, ay, az = C * dd, s, -s * dd                          # x' / R at phi = 0
+    bx, by, bz = k, 2.0 * C * dd, -C * dd * dd - s * d2d     # x'' / R
+    dot = s * (ay * bz - az * by) + C * (ax * by - ay * bx)
+    return dot / (float(sphere_radius) * (dd * dd + s * s) ** 1.5)
+
+
 def _cone_derivs(pair: SphericalPair, which: str, x: np.ndarray):
     if which == "driver":
         return pair.delta1(x), pair.ddelta1(x, 1), pair.ddelta1(x, 2)
@@ -197,14 +219,8 @@ def spherical_properties(pair: SphericalPair, which: str = "driver", n: int = 40
     R = pair.sphere_radius
     phi = np.linspace(0.0, TWO_PI, n, endpoint=False)
     d, dd, d2d = _cone_derivs(pair, which, phi)
-    s, C = np.sin(d), np.cos(d)
-    c, sn = np.cos(phi), np.sin(phi)
-    x = R * np.stack([s * c, s * sn, C], axis=-1)
-    x1 = R * np.stack([C * dd * c - s * sn, C * dd * sn + s * c, -s * dd], axis=-1)
-    k = -s * dd * dd + C * d2d - s
-    x2 = R * np.stack([k * c - 2 * C * dd * sn, k * sn + 2 * C * dd * c, -C * dd * dd - s * d2d], axis=-1)
-    speed = np.linalg.norm(x1, axis=-1)
-    kg = np.einsum("ij,ij->i", np.cross(x1, x2), x / R) / speed ** 3
+    s = np.sin(d)
+    kg = geodesic_curvature(d, dd, d2d, R)
     with np.errstate(divide="ignore"):
         rho = np.where(kg != 0, 1.0 / kg, np.inf)
     mu = np.arctan2(s, np.abs(dd))
@@ -224,6 +240,7 @@ __all__ = [
     "SphericalPair",
     "SphericalCurveProperties",
     "cone_angles",
+    "geodesic_curvature",
     "spherical_pair",
     "spherical_properties",
 ]

@@ -81,8 +81,8 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--starts", type=int, default=4)
     p.add_argument("--samples", type=int, default=360, help="samples per turn during the search")
-    p.add_argument("--pushing-offset-deg", type=float, default=15.0,
-                   help="subtracted from the paw yaw for alpha3 (15: Table 2's reading; 0: the same definition as alpha1)")
+    p.add_argument("--pushing-offset-deg", type=float, default=0.0,
+                   help="subtracted from the paw yaw for alpha3 (0: the definition of alpha1; 15: Table 2's reading)")
     p.add_argument("--plane-n", type=float, default=SEED002_PLANE_N, help="plane-N distance of the arms' root (mm)")
     a = p.parse_args(argv)
     try:

@@ -44,7 +44,10 @@ Definitions (the paper's words, then what is computed; the choice is a parameter
    out of the xy plane; reproduces Table 2's 4.94°). Two rows, both numbered 6.
    ``pushing_offset`` is where the paper is ambiguous: Table 2's 69.37° is ψ - 15°
    (the arm's design angle, docs/posture_and_plane_n.md), and §2 uses the same words for
-   α1, where Table 2 has ψ itself. Default 15° (Table 2); 0 is the single-definition reading.
+   α1, where Table 2 has ψ itself. Default 0°: one definition of the paw angle, ψ, the one
+   that reproduces α1 = 9.44° and β = 4.94°; under it Table 2's α3 = 69.37° does not
+   reproduce (ψ at T3 gives 54.37°, inside the paper's own [45°, 65°], where 69.37° is not).
+   15° is Table 2's reading, kept as an option.
 7. *Total lateral displacement h = 50 mm from point 1 to 8*: ``lateral_offset_measure=
    "endpoints"`` (default) |z8 - z1| (the offset between picking and planting, Fig. 1),
    ``"range"`` max - min of z over the section 1-8; met within ``lateral_offset_tol``
@@ -161,7 +164,7 @@ class Criteria:
     extract_measure: str = "chord"
     box_section: tuple[int, int] = (4, 8)
     pushing_range_deg: tuple[float, float] = (45.0, 65.0)
-    pushing_offset_deg: float = 15.0
+    pushing_offset_deg: float = 0.0
     lateral_angle_max_deg: float = 20.0
     lateral_offset: float = 50.0
     lateral_offset_tol: float = 5.0

@@ -1,0 +1,800 @@
+"""One optimisation over the whole design: the motion curve and the gear train together (issue "buildable
+by construction").
+
+Seed 002 designs in sequence: the displacement curve is tuned for the agronomic requirements
+(§4.2), then its ratio is split and the pitch curves follow (§4.3). The gears then come out of
+the curve as they may, and a curve tuned for the requirements alone asks for ratios so steep
+(|d ln i/dθ1| ≈ 5.9 per rad near pose 1) that every gear undercuts, has concave stretches no
+shaper can cut and swings its pressure angle by 55°. Here everything a shop needs is chosen
+together, and every check of the gears is a constraint of the same problem as the requirements.
+
+Variables (:class:`CodesignPoint`)
+----------------------------------
+* the free nodes of the displacement curve: their ordinates θ2 and, with
+  ``move_abscissae``, their abscissae θ1 (inside their segment, at least ``min_node_gap_deg``
+  apart), except the nodes that are requirement points (point 2, the end of clamping: moving it
+  would move the requirement, not meet it); the curve is the periodic quintic through the nodes
+  (:mod:`synthesis.motion.curve`, ``degree=5``), so each pitch curve's curvature is continuous;
+* the ratio split, a smooth periodic function: ``ln i1 = ln c + w ln i + f(θ1)``, ``f`` a Fourier
+  series of ``harmonics`` terms (:func:`synthesis.gears.ratio.split_ratio`, ``"fourier"``; f = 0 is
+  the even geometric split);
+* a profile shift for each pair, ``x`` on the driver and ``-x`` on the driven gear (V-zero: the
+  pitch curves and centre distances stay);
+* the distance of plane N (within ``±plane_n_window`` of the tip at pose 1, seed 002 §4.1), which
+  places the arms' roots (requirement 1) and the gear box;
+* the bevel apex's offset along W, which sets the planar centre distance
+  ``a12 = sqrt(L1² + (t sin α)²)``, and the bevel pitch-sphere radius R, at most what the arm allows
+  (the gear box must clear the arm's sweep);
+* the tooth counts (whole; the module of each pair is its pitch-curve length over π z, and must stay
+  at or above ``module_min``): fixed during one continuous solve, re-rounded between solves;
+* which synthesized mechanism (each is optimised; the best is kept).
+
+Problem
+-------
+Maximise τ subject to: every requirement margin the curve can change ≥ τ (the normalised margins of
+:mod:`synthesis.motion.requirements`), every gear margin ≥ τ, the rate θ2'/c ≥ ``min_rate``. The gear
+margins are smooth surrogates that vanish exactly where the gear checks of
+:mod:`synthesis.gears.checks` change from pass to fail, sampled over the carrier turn
+(:mod:`synthesis.gears.sampled`) and reduced to their minimum over each of ``windows`` windows:
+
+* undercut: ``1 - κ L_u`` (``L_u = (ha* - x) m / sin² α0``; the check asks ρ ≥ L_u on convex stretches);
+* concave stretches: ``1 + κ L_c`` (``L_c = z_c m / 2``, the shaper's pitch radius);
+* pressure angle: ``1 - tan(dev) / tan(dev_max)``;
+* room for the hub: ``r / (hub + (hf* - x) m) - 1``;
+* tip thickness: ``s_a / (s_min m) - 1`` on the equivalent spur gear of radius 1/κ;
+* contact ratio of the equivalent gears: ``ε / ε_min - 1``; module: ``m / m_min - 1``;
+* the two trains clear each other (:func:`synthesis.gears.box.train_clearance`): in plan, the tip
+  discs of non-meshing gears of one layer (gear I and I'; gear II, the planet and their turned
+  copies) stay ``running_clearance`` apart: ``d / (r_i + r_j + c) - 1``.
+
+SLSQP (scipy) from several starts — the requirement-tuned curve of :func:`synthesis.motion.tune`
+and random perturbations of it drawn from ``numpy.random.default_rng(seed)``, so the same seed gives
+the same design. The gear box depends on the gears through a layout that is too slow to sit inside
+the loop; the optimiser uses the sphere radius ``R = (apex to plane N along W) - depth`` with the
+``depth`` of the real layout (:func:`synthesis.gears.build.gear_train_for`) at the current design,
+and the final design is re-checked by that real build (an outer iteration, at most
+``layout_rounds``).
+
+Where the requirements and cuttable gears conflict, :func:`pareto_front` traces the trade-off by
+ε-constraints: for each ε, the largest smallest gear margin with every requirement margin ≥ ε.
+If the max-min τ is negative no design meets everything: :attr:`CodesignResult.feasible` is
+False, the design kept is the one with the least uniform relaxation, and ``binding`` names what
+conflicts.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize
+
+from .errors import InputError
+from .gears.checks import equivalent_contact_ratio, tip_thickness
+from .gears.sampled import GEARS, LogRatio, log_ratio_from_slope, sampled_train
+from .motion.curve import DisplacementCurve
+from .motion.requirements import Criteria, Scene, evaluate
+from .motion.trajectory import Replayer
+from .motion.tuning import fixed_requirements
+from .spatial2r.mechanism import plane_n_cut
+
+#: Non-meshing gears of one layer whose tip discs must clear the other train's copy (plan).
+_TRAIN_PAIRS = (("gear_I", "gear_I"), ("gear_II", "gear_II"), ("planet", "planet"), ("gear_II", "planet"))
+
+#: Kinds of gear margin, in the order of the constraint vector.
+GEAR_MARGINS = ("undercut", "concave", "pressure_angle", "hub", "tip_thickness")
+PAIR_MARGINS = ("contact_ratio", "module")
+
+
+@dataclass(frozen=True)
+class GearLimits:
+    """The limits of the gear checks (the same numbers :class:`synthesis.gears.GearTrainOptions` uses)."""
+
+    module_min: float = 2.5
+    pressure_angle_deg: float = 20.0
+    addendum: float = 1.0
+    dedendum: float = 1.25
+    max_pressure_deviation_deg: float = 30.0
+    hub_radius: float = 10.0
+    shaper_teeth: int = 20
+    tip_thickness_min: float = 0.25
+    contact_ratio_min: float = 1.2
+    bevel_face_width: float = 10.0
+    running_clearance: float = 2.0
+    arm_radius: float = 10.0
+
+    @property
+    def arm_clearance_check(self) -> float:
+        """The gear-box check's limit on the arm's clearance to the box (mm)."""
+        return self.arm_radius + self.running_clearance
+
+    @classmethod
+    def of(cls, gear_options) -> "GearLimits":
+        """The limits of a :class:`~synthesis.gears.build.GearTrainOptions`."""
+        return cls(**{f.name: getattr(gear_options, f.name) for f in dataclasses.fields(cls)})
+
+
+@dataclass(frozen=True)
+class CodesignOptions:
+    """Settings of :func:`codesign` (module docstring). Lengths mm, angles degrees where named so."""
+
+    seed: int = 0
+    starts: int = 3
+    spread_deg: float = 2.0
+    maxiter: int = 150
+    samples: int = 360
+    gear_samples: int = 720
+    windows: int = 36
+    harmonics: int = 6
+    weight: float = 0.5
+    coefficient_bound: float = 0.8
+    move_abscissae: bool = True
+    min_node_gap_deg: float = 3.0
+    plane_n_window: float = 50.0
+    apex_offset_range: tuple[float, float] = (-400.0, 100.0)
+    start_apex_offsets: tuple[float, ...] = (-200.0, 150.0)
+    sphere_radius_min: float = 30.0
+    shift_range: tuple[float, float] = (-0.6, 0.6)
+    min_rate: float = 0.1
+    layout_rounds: int = 3
+    second_arm: str = "half_period"
+    ftol: float = 1e-9
+
+    def __post_init__(self) -> None:
+        for name in ("starts", "maxiter", "samples", "gear_samples", "windows", "layout_rounds"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, np.integer)) and v >= 1):
+                raise InputError(f"codesign option {name} = {v!r} must be a whole number >= 1")
+        if self.gear_samples % self.windows:
+            raise InputError(f"codesign gear_samples = {self.gear_samples} must be a multiple of windows = "
+                             f"{self.windows}; e.g. 720 and 36")
+        if not self.start_apex_offsets:
+            raise InputError("codesign start_apex_offsets must list at least one apex offset (mm), e.g. [-200, 150]")
+        if not (isinstance(self.harmonics, (int, np.integer)) and 0 <= self.harmonics <= 24):
+            raise InputError(f"codesign harmonics = {self.harmonics!r} must be a whole number in 0..24")
+        for name in ("spread_deg", "coefficient_bound", "min_node_gap_deg", "plane_n_window", "min_rate"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(f"codesign option {name} = {v!r} must be a finite number >= 0")
+        for name in ("apex_offset_range", "shift_range"):
+            lo, hi = getattr(self, name)
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise InputError(f"codesign option {name} = {getattr(self, name)!r} must be [low, high], low < high")
+        if not (-1.0 < self.shift_range[0] and self.shift_range[1] < 1.0):
+            raise InputError(f"codesign shift_range = {self.shift_range!r} must lie inside (-1, 1)")
+
+
+@dataclass(frozen=True, eq=False)
+class CodesignPoint:
+    """One whole design: the curve's nodes, the split, shifts, plane N, apex offset, tooth counts."""
+
+    mechanism: int
+    theta1: np.ndarray
+    theta2: np.ndarray
+    fixed: tuple[int, ...]
+    coefficients: tuple[float, ...]
+    weight: float
+    planar_shift: float
+    bevel_shift: float
+    plane_n: float
+    apex_offset: float
+    sphere_radius: float
+    planar_teeth: int
+    bevel_teeth: int
+    degree: int = 5
+
+    def curve(self) -> DisplacementCurve:
+        from .motion.curve import displacement_curve
+
+        return displacement_curve(self.theta1, self.theta2, fixed=self.fixed, degree=self.degree)
+
+    def gear_options(self, base):
+        """``base`` (:class:`~synthesis.gears.build.GearTrainOptions`) with this design's gear choices."""
+        return dataclasses.replace(base, plane_n=float(self.plane_n), strategy="fourier", weight=float(self.weight),
+                                   split_coefficients=tuple(self.coefficients), apex_offset=float(self.apex_offset),
+                                   sphere_radius=None if self.sphere_radius is None else float(self.sphere_radius),
+                                   planar_shift=float(self.planar_shift), bevel_shift=float(self.bevel_shift),
+                                   planar_teeth=int(self.planar_teeth), bevel_teeth=int(self.bevel_teeth))
+
+    def as_dict(self) -> dict:
+        return {"mechanism": self.mechanism + 1, "theta1_deg": np.degrees(self.theta1).tolist(),
+                "theta2_deg": np.degrees(self.theta2).tolist(), "fixed_nodes": [i + 1 for i in self.fixed],
+                "split_weight": self.weight, "split_coefficients": list(self.coefficients),
+                "planar_shift": self.planar_shift, "bevel_shift": self.bevel_shift, "plane_n_mm": self.plane_n,
+                "apex_offset_mm": self.apex_offset, "sphere_radius_mm": self.sphere_radius,
+                "planar_teeth": self.planar_teeth,
+                "bevel_teeth": self.bevel_teeth, "degree": self.degree}
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """The margins of one point: requirement margins (named), gear margins (windowed), rate, arc lengths."""
+
+    requirement_names: tuple[str, ...]
+    requirements: np.ndarray
+    gears: np.ndarray
+    rate: np.ndarray
+    lengths: tuple[float, float]
+    modules: tuple[float, float]
+
+    @property
+    def requirement_min(self) -> float:
+        return float(np.min(self.requirements)) if self.requirements.size else math.inf
+
+    @property
+    def gear_min(self) -> float:
+        return float(np.min(self.gears))
+
+    @property
+    def tau(self) -> float:
+        return min(self.requirement_min, self.gear_min)
+
+
+@dataclass(frozen=True, eq=False)
+class ParetoPoint:
+    """One point of the trade-off: every requirement margin >= ``epsilon``; the best smallest gear margin."""
+
+    epsilon: float
+    requirement_margin: float
+    gear_margin: float
+    binding_requirement: str
+    point: CodesignPoint | None = field(default=None, repr=False)
+
+
+@dataclass(frozen=True, eq=False)
+class CodesignResult:
+    """The chosen design and how it was found (scipy-style: ``success``, ``message``).
+
+    ``tau`` the optimum's smallest surrogate margin (requirements and gears together);
+    ``feasible`` whether tau >= 0 (every requirement and every sampled gear check met);
+    ``binding`` the constraints within 1e-3 of tau (what limits the design); ``per_mechanism`` the
+    best tau of each mechanism tried; ``evaluations``, ``starts``, ``elapsed_s``; ``pareto`` the
+    trade-off front if asked for; ``depth`` the layout depth used for R.
+    """
+
+    point: CodesignPoint
+    evaluation: Evaluation
+    tau: float
+    feasible: bool
+    binding: tuple[str, ...]
+    per_mechanism: tuple[tuple[int, float], ...]
+    starts: int
+    evaluations: int
+    elapsed_s: float
+    success: bool
+    message: str
+    options: CodesignOptions
+    depth: float
+    pareto: tuple[ParetoPoint, ...] = ()
+
+    def as_dict(self) -> dict:
+        return {"tau": self.tau, "feasible": self.feasible, "binding": list(self.binding),
+                "requirement_margin": self.evaluation.requirement_min, "gear_margin": self.evaluation.gear_min,
+                "per_mechanism": [{"mechanism": k + 1, "tau": t} for k, t in self.per_mechanism],
+                "starts": self.starts, "evaluations": self.evaluations, "elapsed_s": self.elapsed_s,
+                "success": self.success, "message": self.message, "layout_depth_mm": self.depth,
+                "point": self.point.as_dict(),
+                "pareto": [{"epsilon": p.epsilon, "requirement_margin": p.requirement_margin,
+                            "gear_margin": p.gear_margin, "binding_requirement": p.binding_requirement}
+                           for p in self.pareto],
+                "options": dataclasses.asdict(self.options)}
+
+
+# -----------------------------------------------------------------------------
+# the problem: variables, evaluation
+# -----------------------------------------------------------------------------
+class CodesignProblem:
+    """The variables and margins of one mechanism's co-design (module docstring).
+
+    ``mechanism`` a :class:`~synthesis.spatial2r.Mechanism`; ``start`` the starting curve (its
+    fixed nodes stay); ``scene``, ``criteria`` the requirements; ``limits`` the gear checks;
+    ``index`` the mechanism's number (0-based) in its synthesis result; ``depth`` the layout
+    depth of the pitch sphere below plane N along W (mm).
+    """
+
+    def __init__(self, mechanism, start: DisplacementCurve, scene: Scene, criteria: Criteria, limits: GearLimits,
+                 options: CodesignOptions, *, index: int = 0, depth: float = 25.0, plane_n: float | None = None,
+                 apex_offset: float = 0.0, teeth: tuple[int, int] | None = None) -> None:
+        self.m = mechanism
+        self.index = int(index)
+        self.base = start if start.degree == 5 else start.with_degree(5)
+        self.scene, self.criteria, self.limits, self.opts = scene, criteria, limits, options
+        self.depth = float(depth)
+        o = options
+        c = self.base
+        self.s = c.direction
+        self.cslope = c.mean_slope
+        self.X0 = np.array(c.theta1)
+        self.Y0 = np.array(c.theta2)
+        self.free = np.array(c.free, dtype=int)
+        pinned = {scene.node_of(p) - 1 for p in (1, 2, 4, 8)} | set(c.fixed)
+        self.xfree = np.array([i for i in self.free if i not in pinned], dtype=int) if o.move_abscissae else \
+            np.array([], dtype=int)
+        self.K = int(o.harmonics)
+        F, W = mechanism.F / np.linalg.norm(mechanism.F), mechanism.W1 / np.linalg.norm(mechanism.W1)
+        self.alpha = math.acos(min(1.0, abs(float(F @ W))))
+        self.L1 = float(np.linalg.norm(mechanism.P1 - mechanism.B))
+        self.tip_d = mechanism.plane_n_through_tip()
+        self.th = np.linspace(0.0, 2.0 * math.pi, o.gear_samples, endpoint=False)
+        d0 = self.tip_d if plane_n is None else float(plane_n)
+        self.start_plane_n = float(np.clip(d0, self.tip_d - o.plane_n_window, self.tip_d + o.plane_n_window))
+        self.start_apex = float(np.clip(apex_offset, *o.apex_offset_range))
+        self._replayers: dict[bytes, Replayer] = {}
+        table = evaluate(self._replayer(c, self.start_plane_n)(c), scene, criteria)
+        self.fixed_names = fixed_requirements(table, scene, c)
+        self.tunable = tuple(r.name for r in table.rows if r.name not in self.fixed_names)
+        self.fixed_table = table
+        k = np.arange(1, self.K + 1, dtype=float)
+        kt = self.th[:, None] * k
+        C, S = np.cos(kt), np.sin(kt)
+        # f = B0 cf, f' = B1 cf, f'' = B2 cf (the Fourier basis of the split on the grid, fourier_terms)
+        self._fourier = (np.hstack([C, S]), np.hstack([-S * k, C * k]), np.hstack([-C * k * k, -S * k * k]))
+        self.count = 0
+        self._memo: dict[bytes, Evaluation] = {}
+        self._curves: dict[bytes, tuple] = {}
+        self._jac: tuple[bytes, np.ndarray] | None = None
+        self.teeth = teeth  # None: relaxed (module_min, continuous tooth counts) until rounded by whole_teeth()
+
+    # -- packing ------------------------------------------------------------------
+    def initial(self) -> np.ndarray:
+        """The start vector (without τ): the start curve, the even split, no shift, the start plane N and apex."""
+        R = self.geometry(self.start_plane_n, self.start_apex)[1]
+        return np.concatenate([self.X0[self.xfree], self.Y0[self.free], np.zeros(2 * self.K), [0.0, 0.0],
+                               [self.start_plane_n / 100.0, self.start_apex / 100.0, R / 100.0]])
+
+    def unpack(self, z):
+        z = np.asarray(z, dtype=float)
+        i = 0
+        X = self.X0.copy()
+        nx = self.xfree.size
+        X[self.xfree] = z[i:i + nx]
+        i += nx
+        Y = self.Y0.copy()
+        Y[self.free] = z[i:i + self.free.size]
+        i += self.free.size
+        cf = z[i:i + 2 * self.K]
+        i += 2 * self.K
+        xs = z[i:i + 2]
+        i += 2
+        return X, Y, cf, xs, 100.0 * z[i], 100.0 * z[i + 1], 100.0 * z[i + 2]
+
+    def point(self, z) -> CodesignPoint:
+        X, Y, cf, xs, d, t, R = self.unpack(z)
+        teeth = self.teeth if self.teeth is not None else self.whole_teeth(z)
+        return CodesignPoint(mechanism=self.index, theta1=X, theta2=Y, fixed=tuple(self.base.fixed),
+                             coefficients=tuple(float(v) for v in cf), weight=self.opts.weight,
+                             planar_shift=float(xs[0]), bevel_shift=float(xs[1]), plane_n=float(d),
+                             apex_offset=float(t), sphere_radius=float(R), planar_teeth=int(teeth[0]),
+                             bevel_teeth=int(teeth[1]))
+
+    def vector(self, p: CodesignPoint) -> np.ndarray:
+        """The variable vector of a point of this problem (inverse of :meth:`point`)."""
+        cf = np.zeros(2 * self.K)
+        c = np.asarray(p.coefficients, dtype=float)
+        k = min(self.K, c.size // 2)
+        cf[:k], cf[self.K:self.K + k] = c[:k], c[c.size // 2:c.size // 2 + k]
+        return np.concatenate([np.asarray(p.theta1)[self.xfree], np.asarray(p.theta2)[self.free], cf,
+                               [p.planar_shift, p.bevel_shift],
+                               [p.plane_n / 100.0, p.apex_offset / 100.0, p.sphere_radius / 100.0]])
+
+    def bounds(self) -> list[tuple[float, float]]:
+        o = self.opts
+        fixed = list(self.base.fixed)
+        bx, by = [], []
+        for i in self.free:
+            a = max(f for f in fixed if f < i)
+            b = min(f for f in fixed if f > i)
+            by.append(tuple(sorted((self.Y0[a], self.Y0[b]))))
+            if i in self.xfree:
+                bx.append(tuple(sorted((self.X0[a], self.X0[b]))))
+        cb = o.coefficient_bound
+        return (bx + by + [(-cb, cb)] * (2 * self.K) + [tuple(o.shift_range)] * 2
+                + [((self.tip_d - o.plane_n_window) / 100.0, (self.tip_d + o.plane_n_window) / 100.0),
+                   (o.apex_offset_range[0] / 100.0, o.apex_offset_range[1] / 100.0),
+                   (o.sphere_radius_min / 100.0, None)])
+
+    # -- geometry -------------------------------------------------------------------
+    def geometry(self, plane_n: float, apex_offset: float) -> tuple[float, float]:
+        """Planar centre distance a12 and the largest pitch-sphere radius R the arm allows (mm, the layout of
+        :func:`~synthesis.gears.build.gear_train_for` through ``depth``) for a plane N and an apex."""
+        m = self.m
+        cut = plane_n_cut(m.F, m.B, m.W1, m.P1, plane_n)
+        a12 = math.hypot(self.L1, apex_offset * math.sin(self.alpha))
+        return a12, abs(cut.t_b - apex_offset) - self.depth
+
+    def _replayer(self, curve, plane_n):
+        key = np.asarray(curve.theta1).tobytes() + np.float64(plane_n).tobytes()
+        rep = self._replayers.get(key)
+        if rep is None:
+            rep = Replayer(self.m, curve, self.opts.samples, second_arm=self.opts.second_arm, root_distance=plane_n)
+            if len(self._replayers) > 64:
+                self._replayers.clear()
+            self._replayers[key] = rep
+        return rep
+
+    def curve(self, X, Y) -> DisplacementCurve:
+        return self.base.with_nodes(theta1=X, theta2=Y)
+
+    def _curve_data(self, X, Y):
+        """(curve, requirement margins or None, total log-ratio, rate windows) of the nodes, cached by node values."""
+        key = X.tobytes() + Y.tobytes()
+        hit = self._curves.get(key)
+        if hit is not None:
+            return hit
+        cur = self.curve(X, Y)
+        th = self.th
+        slope = cur.slope(th)
+        rate = (slope / self.cslope - self.opts.min_rate).reshape(self.opts.windows, -1).min(axis=1)
+        if np.min(slope / self.cslope) <= 0:
+            raise ValueError("not monotone")
+        total = log_ratio_from_slope(slope, cur.second_derivative(th), cur.derivative(3)(th))
+        out = (cur, total, rate)
+        if len(self._curves) > 128:
+            self._curves.clear()
+        self._curves[key] = out
+        return out
+
+    def whole_teeth(self, z) -> tuple[int, int]:
+        """The most whole teeth of module >= module_min on each pair's pitch curves at ``z``."""
+        ev = self.evaluate(z, teeth=None)
+        m = self.limits.module_min
+        return tuple(max(3, int(math.floor(L / (math.pi * m) * (1 + 1e-12)))) for L in ev.lengths)
+
+    def sampled(self, curve: DisplacementCurve, cf, a12: float, R: float, total=None):
+        """The four gears on the grid (:func:`~synthesis.gears.sampled.sampled_train`) for a curve and a split."""
+        th = self.th
+        if total is None:
+            total = log_ratio_from_slope(curve.slope(th), curve.second_derivative(th), curve.derivative(3)(th))
+        cf = np.asarray(cf, dtype=float)
+        B0, B1, B2 = self._fourier
+        w = self.opts.weight
+        shape = w * total.l + B0 @ cf
+        c = math.log(float(np.mean(np.exp(-shape))))
+        stage1 = LogRatio(l=shape + c, dl=w * total.dl + B1 @ cf, d2l=w * total.d2l + B2 @ cf)
+        return sampled_train(th, total, stage1, centre_distance=a12, sphere_radius=R, shaft_angle=self.alpha)
+
+    def gear_margins(self, train, xs, teeth) -> tuple[np.ndarray, tuple[float, float], tuple[float, float]]:
+        lim = self.limits
+        a0 = math.radians(lim.pressure_angle_deg)
+        s2 = math.sin(a0) ** 2
+        tan_max = math.tan(math.radians(lim.max_pressure_deviation_deg))
+        nw = self.opts.windows
+        out = []
+        lengths = (train.gears[0].arc_length, train.gears[2].arc_length)
+        if teeth is None:  # relaxed: the module at its least, the tooth counts continuous
+            mods = (lim.module_min, lim.module_min)
+        else:
+            mods = (lengths[0] / (math.pi * teeth[0]), lengths[1] / (math.pi * teeth[1]))
+        shifts = (xs[0], -xs[0], xs[1], -xs[1])
+        for j, g in enumerate(train.gears):
+            m = mods[j // 2]
+            x = shifts[j]
+            k = g.curvature
+            Lu = max(0.0, (lim.addendum - x) * m) / s2
+            Lc = lim.shaper_teeth * m / 2.0
+            rho = np.where(k > 1e-5, 1.0 / np.maximum(k, 1e-5), 1e5)
+            sa = tip_thickness(rho, m, x, a0, lim.addendum)
+            for v in (1.0 - k * Lu, 1.0 + k * Lc, 1.0 - np.tan(g.pressure_deviation) / tan_max,
+                      g.radius / (lim.hub_radius + (lim.dedendum - x) * m) - 1.0, sa / (lim.tip_thickness_min * m) - 1.0):
+                out.append(v.reshape(nw, -1).min(axis=1))
+        for p in range(2):
+            d, v = train.gears[2 * p], train.gears[2 * p + 1]
+            rd = np.where(np.abs(d.curvature) > 1e-6, 1.0 / np.where(d.curvature == 0, 1.0, d.curvature), 1e6)
+            rv = np.where(np.abs(v.curvature) > 1e-6, 1.0 / np.where(v.curvature == 0, 1.0, v.curvature), 1e6)
+            eps = equivalent_contact_ratio(rd, rv, mods[p], a0, lim.addendum, (shifts[2 * p], shifts[2 * p + 1]))
+            out.append((eps / lim.contact_ratio_min - 1.0).reshape(nw, -1).min(axis=1))
+            out.append(np.array([mods[p] / lim.module_min - 1.0 if teeth is not None else 10.0]))
+        return np.concatenate(out), lengths, mods
+
+    def gear_margin_names(self) -> list[str]:
+        nw = self.opts.windows
+        names = []
+        for g in GEARS:
+            for kind in GEAR_MARGINS:
+                names += [f"{kind}_{g}"] * nw
+        for pair in ("stage1_planar", "stage2_nonconical"):
+            names += [f"contact_ratio_{pair}"] * nw + [f"module_{pair}"]
+        names += [f"train_clearance_{a}_{b}" for a, b in _TRAIN_PAIRS]
+        names.append("arm_clearance_to_box")
+        return names
+
+    def plan_layout(self, plane_n: float, apex_offset: float):
+        """Plan (plane-N) directions of the train: ``(side, u)`` with side = +1 when the bevel gears lie towards
+        plane N from the apex, u the unit plan direction of W in the pair's plan frame (x towards gear I)."""
+        m = self.m
+        F = m.F / np.linalg.norm(m.F)
+        W = m.W1 / np.linalg.norm(m.W1)
+        cut = plane_n_cut(m.F, m.B, m.W1, m.P1, plane_n)
+        side = 1.0 if cut.t_b >= apex_offset else -1.0
+        rel = m.P1 + apex_offset * W - m.B
+        perp = rel - (rel @ F) * F
+        x_p = perp / np.linalg.norm(perp)
+        y_p = np.cross(-F, x_p)
+        w = W - (W @ F) * F
+        u = np.array([w @ x_p, w @ y_p])
+        return side, u / np.linalg.norm(u)
+
+    def train_margins(self, train, xs, mods, a12: float, R: float, plane_n: float, apex_offset: float) -> np.ndarray:
+        """Plan clearances of non-meshing gears of the two trains (module docstring), normalised."""
+        lim = self.limits
+        side, u = self.plan_layout(plane_n, apex_offset)
+        sun, g1, g2, pl = train.gears
+        ha = lim.addendum
+        r_I = float(np.max(g1.radius)) + (ha - xs[0]) * mods[0]
+        b = 0.5 * lim.bevel_face_width
+        tip = []
+        for g, x in ((g2, xs[1]), (pl, -xs[1])):
+            delta = float(np.max(np.arcsin(np.clip(g.radius / R, 0.0, 1.0))))
+            tip.append((R + b) * math.sin(delta + math.atan((ha + x) * mods[1] / R)))
+        r_II, r_P = tip
+        d_P = float(np.min(np.cos(np.arcsin(np.clip(pl.radius / R, 0.0, 1.0))))) * R
+        c_II = np.array([a12, 0.0])
+        c_P = c_II + side * d_P * math.sin(self.alpha) * u
+        c = lim.running_clearance
+        pairs = {"gear_I": (c_II, r_I), "gear_II": (c_II, r_II), "planet": (c_P, r_P)}
+        out = []
+        for a, bn in _TRAIN_PAIRS:
+            (ca, ra), (cb, rb) = pairs[a], pairs[bn]
+            dist = float(np.linalg.norm(ca + cb))  # the turned copy of b sits at -cb
+            out.append(dist / (ra + rb + c) - 1.0)
+        return np.array(out)
+
+    def evaluate(self, z, teeth: tuple[int, int] | None | str = "current") -> Evaluation:
+        """The margins of the variable vector ``z`` (memoised); ``teeth`` the whole tooth counts of the two
+        pairs, None for the relaxed problem (module at its least, continuous counts), default the problem's."""
+        teeth = self.teeth if teeth == "current" else teeth
+        key = np.asarray(z, dtype=float).tobytes() + str(teeth).encode("ascii")
+        hit = self._memo.get(key)
+        if hit is not None:
+            return hit
+        self.count += 1
+        X, Y, cf, xs, d, t, R = self.unpack(z)
+        nreq = len(self.tunable)
+        try:
+            cur, total, rate = self._curve_data(X, Y)
+            req = self._requirements(cur, X, Y, d)
+            a12, R_max = self.geometry(d, t)
+            train = self.sampled(cur, cf, a12, R, total)
+            gm, lengths, mods = self.gear_margins(train, xs, teeth)
+            # the box clears the arm (the layout's clearance, 13 mm at R_max, against the check's 12 mm)
+            box = (R_max - R + self.limits.running_clearance * 0.5) / (self.limits.arm_clearance_check)
+            gm = np.concatenate([gm, self.train_margins(train, xs, mods, a12, R, d, t), [box]])
+            gm = np.where(np.isfinite(gm), gm, -1e3)
+        except (ValueError, InputError, FloatingPointError, np.linalg.LinAlgError):
+            req = np.full(nreq, -1e3)
+            gm = np.full(len(self.gear_margin_names()), -1e3)
+            rate = np.full(self.opts.windows, -1.0)
+            lengths, mods = (math.nan, math.nan), (math.nan, math.nan)
+        ev = Evaluation(requirement_names=self.tunable, requirements=req, gears=gm, rate=rate, lengths=lengths,
+                        modules=mods)
+        if len(self._memo) > 512:
+            self._memo.clear()
+        self._memo[key] = ev
+        return ev
+
+    def _requirements(self, cur, X, Y, d) -> np.ndarray:
+        key = b"r" + X.tobytes() + Y.tobytes() + np.float64(d).tobytes()
+        hit = self._curves.get(key)
+        if hit is None:
+            table = evaluate(self._replayer(cur, d)(cur), self.scene, self.criteria)
+            hit = np.array([table[n].normalized_margin for n in self.tunable])
+            self._curves[key] = hit
+        return hit
+
+    def margins(self, z) -> np.ndarray:
+        """Every constraint value of ``z`` (without τ): requirement margins, gear margins, rate windows, node gaps."""
+        ev = self.evaluate(z)
+        parts = [ev.requirements, ev.gears, ev.rate]
+        if self.xfree.size:
+            parts.append(self.order(z))
+        return np.concatenate(parts)
+
+    def jacobian(self, z) -> np.ndarray:
+        """Forward differences of :meth:`margins` (memoised for the last ``z``). Steps that move only the split,
+        the shifts or the apex reuse the curve and its requirement margins (cached), so they cost a gear
+        evaluation only."""
+        z = np.asarray(z, dtype=float)
+        key = z.tobytes()
+        if self._jac is not None and self._jac[0] == key:
+            return self._jac[1]
+        f0 = self.margins(z)
+        J = np.empty((f0.size, z.size))
+        for i in range(z.size):
+            h = 1e-7 * max(1.0, abs(z[i]))
+            w = z.copy()
+            w[i] += h
+            J[:, i] = (self.margins(w) - f0) / (w[i] - z[i])
+        self._jac = (key, J)
+        return J
+
+    def order(self, z) -> np.ndarray:
+        X = self.unpack(z)[0]
+        return self.s * np.diff(X) - math.radians(self.opts.min_node_gap_deg)
+
+    def binding(self, ev: Evaluation, tau: float, tol: float = 1e-3) -> tuple[str, ...]:
+        out = [n for n, v in zip(ev.requirement_names, ev.requirements) if v <= tau + tol]
+        names = self.gear_margin_names()
+        out += sorted({n for n, v in zip(names, ev.gears) if v <= tau + tol})
+        return tuple(out)
+
+    # -- solving ----------------------------------------------------------------------
+    def solve(self, z0, *, epsilon: float | None = None, maxiter: int | None = None, callback=None):
+        """SLSQP from ``z0``: max τ with every margin >= τ, or (``epsilon`` given) max τ over the gear margins
+        with every requirement margin >= ``epsilon``. Returns ``(z, tau, scipy result)``."""
+        n = len(z0)
+        ev0 = self.evaluate(z0)
+        t0 = ev0.gear_min if epsilon is not None else ev0.tau
+        nr, ng = ev0.requirements.size, ev0.gears.size
+        # tau enters the requirement rows (max-min) or only the gear rows (epsilon-constraint)
+        tau_rows = np.zeros(self.margins(z0).size)
+        tau_rows[nr if epsilon is not None else 0:nr + ng] = 1.0
+        shift = np.zeros_like(tau_rows)
+        if epsilon is not None:
+            shift[:nr] = epsilon
+
+        def fun(w):
+            return self.margins(w[:n]) - shift - w[n] * tau_rows
+
+        def jac(w):
+            return np.column_stack([self.jacobian(w[:n]), -tau_rows])
+
+        w0 = np.append(np.asarray(z0, dtype=float), t0)
+        sol = minimize(lambda w: -w[n], w0, jac=lambda w: np.r_[np.zeros(n), -1.0], method="SLSQP",
+                       constraints=[{"type": "ineq", "fun": fun, "jac": jac}], bounds=self.bounds() + [(None, None)],
+                       options={"maxiter": int(maxiter or self.opts.maxiter), "ftol": self.opts.ftol},
+                       callback=callback)
+        z = sol.x[:n]
+        ev = self.evaluate(z)
+        tau = ev.gear_min if epsilon is not None else ev.tau
+        if epsilon is None and tau < ev0.tau:  # SLSQP can end worse than it started: keep the better one
+            z, tau = np.asarray(z0, dtype=float), ev0.tau
+        return z, tau, sol
+
+    def starts(self, rng: np.random.Generator, n: int) -> list[np.ndarray]:
+        """The start vectors: the start curve at each of ``start_apex_offsets``, then ``n - 1`` perturbations of its
+        free ordinates/abscissae at each (the apex offset has no gradient at 0: a12 is even in it)."""
+        out = []
+        for t in self.opts.start_apex_offsets:
+            z0 = self.initial()
+            z0[-1] = float(np.clip(t, *self.opts.apex_offset_range)) / 100.0
+            out += self._perturbed(rng, z0, n)
+        return out
+
+    def _perturbed(self, rng: np.random.Generator, z0: np.ndarray, n: int) -> list[np.ndarray]:
+        out = [z0]
+        spread = math.radians(self.opts.spread_deg)
+        nx, ny = self.xfree.size, self.free.size
+        lo, hi = np.array([b[0] for b in self.bounds()]), np.array([b[1] for b in self.bounds()])
+        for _ in range(n - 1):
+            z = z0.copy()
+            z[:nx + ny] += rng.normal(0.0, spread, nx + ny)
+            z = np.clip(z, lo, hi)
+            X = self.unpack(z)[0]
+            if np.min(self.s * np.diff(X)) <= math.radians(self.opts.min_node_gap_deg):
+                z[:nx] = z0[:nx]
+            out.append(z)
+        return out
+
+
+# -----------------------------------------------------------------------------
+# the entry
+# -----------------------------------------------------------------------------
+def layout_depth(problem: CodesignProblem, point: CodesignPoint, gear_design) -> float:
+    """The depth (mm along W below plane N) of the real layout's largest pitch sphere: what makes the optimiser's
+    ``R_max = (apex to plane N along W) - depth`` equal the radius :func:`~synthesis.gears.build.gear_train_for`
+    chooses when it is free (``sphere_radius=None``: as large as the arm allows)."""
+    cut = plane_n_cut(problem.m.F, problem.m.B, problem.m.W1, problem.m.P1, point.plane_n)
+    return abs(cut.t_b - point.apex_offset) - float(gear_design.bevel.sphere_radius)
+
+
+def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criteria(), gear_options=None,
+             options: CodesignOptions = CodesignOptions(), *, plane_n=None, build=None, progress=None,
+             warm_start: CodesignPoint | None = None) -> CodesignResult:
+    """Co-design the motion curve and the gear train (module docstring).
+
+    ``mechanisms`` a list of ``(index, Mechanism)`` to try (index: its number, 0-based, in the synthesis
+    result); ``start_curves`` the matching start curves (e.g. the requirement-tuned curves);
+    ``gear_options`` the :class:`~synthesis.gears.build.GearTrainOptions` whose limits are the checks;
+    ``plane_n`` the start plane-N distance of each mechanism (None: the tip plane); ``build(index,
+    point) -> GearTrainDesign`` the real gear build used to correct the layout depth (None: the
+    depth stays 25 mm); ``progress`` a callable ``(done, total, text)``; ``warm_start`` a point to
+    start from first (its mechanism is then the only one tried).
+    """
+    from .gears.build import GearTrainOptions
+
+    t_start = time.perf_counter()
+    o = options
+    go = GearTrainOptions() if gear_options is None else gear_options
+    limits = GearLimits.of(go)
+    rng = np.random.default_rng(o.seed)
+    mech_list = list(mechanisms)
+    if not mech_list:
+        raise InputError("codesign needs at least one mechanism; pass [(index, Mechanism), ...]")
+    curves = list(start_curves)
+    if len(curves) != len(mech_list):
+        raise InputError(f"codesign got {len(mech_list)} mechanisms but {len(curves)} start curves; give one each")
+    planes = [None] * len(mech_list) if plane_n is None else list(plane_n)
+    if warm_start is not None:
+        keep = [j for j, (k, _) in enumerate(mech_list) if k == warm_start.mechanism]
+        if not keep:
+            raise InputError(f"the warm start is for mechanism {warm_start.mechanism + 1}, which is not among those "
+                             "to try")
+        mech_list, curves, planes = [mech_list[keep[0]]], [curves[keep[0]]], [planes[keep[0]]]
+    total_solves = len(mech_list) * (o.starts * len(o.start_apex_offsets) if warm_start is None else 1)
+    done = 0
+    best = None
+    per_mech = []
+    evaluations = 0
+    messages = []
+    for (idx, mech), curve, d0 in zip(mech_list, curves, planes):
+        depth = 25.0
+        prob = CodesignProblem(mech, curve, scene, criteria, limits, o, index=idx, depth=depth, plane_n=d0,
+                               apex_offset=0.0 if warm_start is None else warm_start.apex_offset,
+                               teeth=None if warm_start is None else (warm_start.planar_teeth,
+                                                                        warm_start.bevel_teeth))
+        zs = [prob.vector(warm_start)] if warm_start is not None else prob.starts(rng, o.starts)
+        cand = None
+        for z0 in zs:
+            z, tau, sol = prob.solve(z0)
+            done += 1
+            if progress is not None:
+                progress(done, total_solves, f"mechanism {idx + 1}: tau {tau:+.4f}")
+            if cand is None or tau > cand[1] + 1e-12:
+                cand = (z, tau, sol)
+        z, tau, sol = cand
+        # rounds: whole tooth counts for the final lengths, and the real build's sphere radius
+        for _ in range(o.layout_rounds):
+            p = prob.point(z)
+            new_depth = layout_depth(prob, p, build(idx, dataclasses.replace(p, sphere_radius=None))) \
+                if build is not None else prob.depth
+            new_teeth = prob.whole_teeth(z)
+            if abs(new_depth - prob.depth) < 0.05 and prob.teeth is not None and new_teeth == tuple(prob.teeth):
+                break
+            messages.append(f"layout depth {prob.depth:.2f} -> {new_depth:.2f} mm, teeth {prob.teeth or 'relaxed'} -> "
+                            f"{new_teeth}")
+            prob.depth = new_depth
+            prob.teeth = new_teeth
+            prob._memo.clear()
+            z, tau, sol = prob.solve(z, maxiter=max(20, o.maxiter // 3))
+        ev = prob.evaluate(z)
+        evaluations += prob.count
+        per_mech.append((idx, float(tau)))
+        messages.append(f"mechanism {idx + 1}: {sol.message} ({sol.nit} iterations)")
+        if best is None or tau > best[1] + 1e-12:
+            best = (prob, z, tau, ev, sol)
+    prob, z, tau, ev, sol = best
+    point = prob.point(z)
+    feasible = tau >= 0.0
+    binding = prob.binding(ev, tau)
+    msg = "; ".join(messages)
+    if not feasible:
+        msg = (f"no design meets every requirement and gear check: the best smallest margin is {tau:+.4f}, "
+               f"limited by {', '.join(binding[:6])}; kept the design with the least uniform relaxation. " + msg)
+    return CodesignResult(point=point, evaluation=ev, tau=float(tau), feasible=bool(feasible), binding=binding,
+                          per_mechanism=tuple(per_mech), starts=total_solves, evaluations=evaluations,
+                          elapsed_s=time.perf_counter() - t_start, success=bool(sol.success), message=msg,
+                          options=o, depth=prob.depth)
+
+
+def pareto_front(problem: CodesignProblem, z_opt, epsilons, *, maxiter: int = 60, progress=None) -> list[ParetoPoint]:
+    """The trade-off between the smallest requirement margin and the smallest gear margin, by ε-constraints:
+    for each ε (ascending), max the smallest gear margin with every requirement margin >= ε, warm-started
+    from the previous point (and first from ``z_opt``)."""
+    out = []
+    z = np.asarray(z_opt, dtype=float)
+    for j, eps in enumerate(sorted(float(e) for e in epsilons)):
+        z, tau, _ = problem.solve(z, epsilon=eps, maxiter=maxiter)
+        ev = problem.evaluate(z)
+        k = int(np.argmin(ev.requirements)) if ev.requirements.size else 0
+        out.append(ParetoPoint(epsilon=eps, requirement_margin=ev.requirement_min, gear_margin=ev.gear_min,
+                               binding_requirement=ev.requirement_names[k] if ev.requirement_names else "",
+                               point=problem.point(z)))
+        if progress is not None:
+            progress(j + 1, len(epsilons), f"epsilon {eps:+.3f}: gear margin {ev.gear_min:+.4f}")
+    return out
+
+
+__all__ = ["GEAR_MARGINS", "PAIR_MARGINS", "GearLimits", "CodesignOptions", "CodesignPoint", "Evaluation",
+           "ParetoPoint", "CodesignResult", "CodesignProblem", "codesign", "pareto_front", "layout_depth"]
