@@ -5,10 +5,12 @@ The public API is re-exported here; see README.md for a tour.
 from __future__ import annotations
 
 from .errors import (
+    DegeneratePosesError,
     DesignError,
     GearError,
     InputError,
     MechanismError,
+    NoDyadError,
     NoSolutionError,
     PoseError,
     SolverError,
@@ -22,6 +24,8 @@ __all__ = [
     "InputError",
     "PoseError",
     "NoSolutionError",
+    "DegeneratePosesError",
+    "NoDyadError",
     "SolverError",
     "MechanismError",
     "GearError",

@@ -22,6 +22,16 @@ class NoSolutionError(SynthesisError):
     """A computation that must produce a solution produced none."""
 
 
+class DegeneratePosesError(PoseError):
+    """The key poses are valid one by one but admit no isolated solution together
+    (two of them are the same pose: a positive-dimensional family of dyads)."""
+
+
+class NoDyadError(NoSolutionError, PoseError):
+    """No dyad of the kind asked for can reach the poses (for instance poses that differ
+    only by translations: a 2R dyad turns the paw). A user's input, hence exit 2."""
+
+
 class SolverError(SynthesisError):
     """The polynomial solver was given a system it cannot handle (not square, not polynomial)."""
 
@@ -43,6 +53,8 @@ __all__ = [
     "InputError",
     "PoseError",
     "NoSolutionError",
+    "DegeneratePosesError",
+    "NoDyadError",
     "SolverError",
     "MechanismError",
     "GearError",

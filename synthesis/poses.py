@@ -37,6 +37,11 @@ MAX_ROTATION_DEVIATION = 1e-2
 #: Largest accepted deviation of the bottom row from [0, 0, 0, 1].
 BOTTOM_ROW_TOL = 1e-9
 
+#: Largest accepted distance of a tip position from the origin in any coordinate (mm):
+#: 1000 km. Beyond it the solver's squares of lengths would lose all precision (and
+#: near 1e154 overflow), so such a value is a unit or typing mistake.
+MAX_POSITION_MM = 1e9
+
 _UNIT_SCALE = {"mm": 1.0, "m": 1000.0, "cm": 10.0}
 
 
@@ -142,6 +147,19 @@ class Pose:
 
     @classmethod
     def _from_parts(cls, p: np.ndarray, R: np.ndarray, label: str, name: str, max_deviation: float) -> "Pose":
+        big = np.argwhere(np.abs(R) > 1.0 + max_deviation)
+        if big.size:
+            a, b = big[0]
+            raise PoseError(
+                f"{label}: rotation entry [{a}][{b}] is {R[a, b]:.6g}; the entries of a rotation matrix lie in [-1, 1]"
+            )
+        far = np.argwhere(np.abs(p) > MAX_POSITION_MM)
+        if far.size:
+            k = int(far[0][0])
+            raise PoseError(
+                f"{label}: position entry [{k}] is {p[k]:.6g} mm, beyond the {MAX_POSITION_MM:.0e} mm a key pose may lie "
+                "from the origin; check the units (mm) and the value"
+            )
         det = float(np.linalg.det(R))
         if not det > 0.0:
             raise PoseError(
@@ -392,4 +410,5 @@ __all__ = [
     "relative_displacement",
     "relative_displacements",
     "MAX_ROTATION_DEVIATION",
+    "MAX_POSITION_MM",
 ]

@@ -42,15 +42,19 @@ class EndgameOptions:
     newton_exit: bool = True
     newton_tol: float = 1e-11
     # a path is at infinity once |h_g| / max|X_g| < infinity_ratio and its valuation
-    # (the exponent ν in |h_g| ~ s^ν) has stayed above min_valuation for three samples
-    infinity_ratio: float = 1e-3
+    # (the exponent ν in |h_g| ~ s^ν) has stayed above min_valuation for three samples.
+    # A path to a large finite root (|x| ~ 1e2 on the hard triples of issue 17) can grow
+    # steadily on its way there: at 1e-3 such paths were called infinite, at 1e-5 none
+    infinity_ratio: float = 1e-5
     min_valuation: float = 0.1
     # Cauchy only
     samples: int = 16
     closure_tol: float = 1e-8
+    # inside the endgame zone: max_steps counts the steps between two samples (a path to a
+    # large, ill-conditioned root needs more than 40 there; a singular one fails sooner)
     tracker: TrackerOptions = field(
         default_factory=lambda: TrackerOptions(
-            tol=1e-9, target_error=1e-4, max_first_correction=3e-3, min_step=1e-9, max_steps=40, max_step=0.7
+            tol=1e-9, target_error=1e-4, max_first_correction=3e-3, min_step=1e-9, max_steps=300, max_step=0.7
         )
     )
 

@@ -204,13 +204,18 @@ def solve_parameter(
     seed: int = 0,
     endgame: bool = True,
     coefficients_of_s: Callable | None = None,
+    symmetries: Sequence[Callable[[np.ndarray], np.ndarray]] = (),
     options: SolveOptions = SolveOptions(),
 ) -> Result:
     """The isolated solutions of ``system`` at ``target_parameters`` by tracking
     ``start_solutions`` (affine, (S, n)) from ``start_parameters``.
 
-    ``endgame=False`` tracks straight to the target, for targets whose solutions are
-    regular (a generic member): faster, and a path that would need an endgame fails.
+    ``endgame=False`` tracks straight to the target first, for targets whose solutions
+    are expected to be regular: faster; a path that fails there is tracked again with
+    the power-series endgame (:func:`~synthesis.homotopy.solve.run_paths`).
+    ``symmetries`` (maps of a solution to a solution) say that the start solutions are
+    representatives of distinct orbits: paths ending on symmetric copies of one solution
+    are a path jump, reported in ``Result.collisions`` after a retry.
     ``coefficients_of_s(s) -> (c, dc/ds)`` may give the term coefficients along the
     path directly (see :class:`ParameterHomotopy`); the endpoints are still refined
     and classified with the system's own coefficients at ``target_parameters``.
@@ -244,7 +249,7 @@ def solve_parameter(
     S = _homogeneous_start(x0, gidx, patches, n)
     t_setup = time.perf_counter()
     p1 = np.asarray(target_parameters, dtype=complex)
-    paths, sols = run_paths(system, p1, hom, S, gidx, options, endgame=endgame)
+    paths, sols, collisions = run_paths(system, p1, hom, S, gidx, options, endgame=endgame, symmetries=symmetries)
     t_done = time.perf_counter()
     return Result(
         variables=tuple(system.variable_names),
@@ -258,6 +263,7 @@ def solve_parameter(
         real_tol=options.real_tol,
         elapsed_s=t_done - t0,
         timings={"setup_s": t_setup - t0, "track_s": t_done - t_setup},
+        collisions=collisions,
     )
 
 

@@ -13,10 +13,12 @@ FATES = (REGULAR, SINGULAR, AT_INFINITY, FAILED)
 class PathResult:
     """The fate of one path.
 
-    ``fate`` is one of "regular" (finite, non-singular endpoint), "singular" (finite,
-    singular Jacobian or winding number above one), "at_infinity" (a homogenising
-    coordinate vanished) or "failed" (the tracker or the endgame lost it; ``message``
-    says why). ``solution`` is the affine endpoint (None at infinity or on failure
+    ``fate`` is one of "regular" (Newton's method with double-double residuals converges
+    quadratically there: an isolated, non-singular root, whatever its condition number),
+    "singular" (backward error within ``singular_backward_tol`` but no quadratic
+    convergence: a singular or non-isolated solution), "at_infinity" (a homogenising
+    coordinate vanished) or "failed" (the tracker or the endgame lost it, or its end is
+    not a solution; ``message`` says why). ``solution`` is the affine endpoint (None at infinity or on failure
     when no estimate exists); ``projective`` the endpoint in homogeneous coordinates.
     """
 
@@ -32,6 +34,9 @@ class PathResult:
     steps: int
     rejected_steps: int
     message: str = ""
+    #: componentwise backward error of the solution (relative change of the coefficients
+    #: that makes it an exact root); NaN where there is no solution
+    backward_error: float = float("nan")
 
     @property
     def is_finite(self) -> bool:
@@ -49,6 +54,7 @@ class Solution:
     condition: float
     path_indices: tuple[int, ...]
     winding_numbers: tuple[int, ...]
+    backward_error: float = float("nan")
 
     @property
     def multiplicity(self) -> int:
@@ -78,6 +84,9 @@ class Result:
     real_tol: float
     elapsed_s: float
     timings: dict = field(default_factory=dict)
+    #: groups of paths whose regular ends are one solution, or symmetric copies of one
+    #: when the solve was told the start points represent distinct orbits (path jumps)
+    collisions: tuple[tuple[int, ...], ...] = ()
 
     # -- counts ---------------------------------------------------------------------
     def count(self, fate: str) -> int:
@@ -114,7 +123,7 @@ class Result:
 
     @property
     def success(self) -> bool:
-        return self.count(FAILED) == 0 and not self.jumped
+        return self.count(FAILED) == 0 and not self.jumped and not self.collisions
 
     @property
     def message(self) -> str:
@@ -126,6 +135,8 @@ class Result:
         ]
         if self.jumped:
             parts.append(f"{len(self.jumped)} regular solutions were reached by more than one path (path jumping)")
+        elif self.collisions:
+            parts.append(f"paths {list(self.collisions)} ended on symmetric copies of one solution (path jumping)")
         return "; ".join(parts)
 
     def __str__(self) -> str:

@@ -33,6 +33,7 @@ import numpy as np
 
 from ..errors import SolverError
 from .endgame import EndgameOptions, cauchy_endgame, track_to_end
+from .extended import condition_numbers, newton_test, term_scale
 from .homotopy import StraightLineHomotopy
 from .result import AT_INFINITY, FAILED, REGULAR, SINGULAR, PathResult, Result, Solution
 from .start import linear_product_start
@@ -42,19 +43,32 @@ from .tracker import DONE, STATUS_TEXT, Linear, LogRadial, TrackerOptions, track
 
 @dataclass(frozen=True)
 class SolveOptions:
-    """Settings of :func:`solve` beyond the tracker's and the endgame's."""
+    """Settings of :func:`solve` beyond the tracker's and the endgame's.
+
+    Classification of a finite endpoint (``extended.newton_test``): Newton's method with
+    double-double residuals from the endpoint; **regular** when a correction falls below
+    ``newton_step_tol`` (relative) at most ``newton_contraction`` times the one before,
+    within ``newton_iterations``, and the root lies within ``moved_tol`` (relative) of
+    the endpoint; otherwise **singular** when the endpoint (refined in double, keeping
+    only steps that lower the residual) has componentwise backward error at most
+    ``singular_backward_tol``; otherwise **failed** (not a solution). No condition-number
+    threshold: an ill-conditioned regular root is regular.
+    """
 
     tracker: TrackerOptions = TrackerOptions(tol=1e-8, target_error=1e-3, max_first_correction=3e-2)
     endgame: EndgameOptions = EndgameOptions()
     real_tol: float = 1e-8  # |Im x| <= real_tol (1 + |x|) makes a solution real
     infinity_tol: float = 1e-6  # |h_g| <= infinity_tol max|X_g| puts an endpoint at infinity
-    singular_condition: float = 1e9  # condition number above which an endpoint is singular
-    residual_tol: float = 1e-8  # ||F(x)|| / (1 + ||x||)^deg above this: not a solution
+    newton_iterations: int = 10
+    newton_step_tol: float = 1e-16
+    newton_contraction: float = 0.1
+    moved_tol: float = 1e-5
+    singular_backward_tol: float = 1e-10
     duplicate_tol: float = 1e-6  # endpoints closer than this (relative) are one solution
     refine_iterations: int = 8
-    # track once more with a tighter tracker the paths that jumped, and those that failed
-    # before s = retry_above_s (deeper failures are near singular endpoints, where a
-    # tighter tracker only costs time)
+    # track once more with a tighter tracker the paths that jumped, those that failed before
+    # s = retry_above_s (deeper failures are near singular endpoints, where a tighter tracker
+    # only costs time) and those whose endpoint is not a solution
     retry: bool = True
     retry_above_s: float = 1e-4
 
@@ -105,16 +119,25 @@ def refine(system: System, x: np.ndarray, p=None, iterations: int = 8):
         if not better.any():
             break
         x[better], F[better], J[better], res[better] = xn[better], Fn[better], Jn[better], rn[better]
-    cond = np.full(x.shape[0], np.inf)
-    good = np.all(np.isfinite(J), axis=(1, 2))
-    if good.any():
-        Jg = J[good]
-        rows = np.linalg.norm(Jg, axis=2, keepdims=True)
-        rows[rows == 0] = 1.0
-        sv = np.linalg.svd(Jg / rows, compute_uv=False)
-        with np.errstate(divide="ignore"):
-            cond[good] = np.where(sv[:, -1] > 0, sv[:, 0] / sv[:, -1], np.inf)
+    cond = condition_numbers(J)
     return x, res, cond
+
+
+def backward_error(system: System, x: np.ndarray, p=None) -> np.ndarray:
+    """Componentwise backward error max_i |F_i(x)| / sum_k |c_k x^e_k| at points x (N, n):
+    the smallest relative change of the coefficients that makes x an exact root (in double)."""
+    x = np.atleast_2d(np.asarray(x, dtype=complex))
+    coef = system.coefficients(p)
+    F = np.abs(system.evaluate_terms(x, coef))
+    scale = term_scale(system, x, coef)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.max(np.where(scale > 0, F / scale, np.where(F > 0, np.inf, 0.0)), axis=1)
+    return np.where(np.all(np.isfinite(x), axis=1), out, np.inf)
+
+
+def _last_steps(steps: np.ndarray) -> str:
+    s = steps[np.isfinite(steps)][-3:]
+    return ", ".join(f"{v:.0e}" for v in s) if s.size else "none"
 
 
 def solve(
@@ -168,7 +191,7 @@ def solve(
     gamma = complex(np.exp(2j * np.pi * rng.random()))
     hom = StraightLineHomotopy(hsys, st, gamma, p)
     t_setup = time.perf_counter()
-    paths, sols = run_paths(system, p, hom, st.solutions, gidx, options)
+    paths, sols, collisions = run_paths(system, p, hom, st.solutions, gidx, options)
     t_done = time.perf_counter()
     return Result(
         variables=tuple(system.variable_names),
@@ -182,19 +205,30 @@ def solve(
         real_tol=options.real_tol,
         elapsed_s=t_done - t0,
         timings={"setup_s": t_setup - t0, "track_s": t_done - t_setup},
+        collisions=collisions,
     )
 
 
-def run_paths(system: System, p, hom, S: np.ndarray, gidx, o: SolveOptions, endgame: bool = True):
+def run_paths(system: System, p, hom, S: np.ndarray, gidx, o: SolveOptions, endgame: bool = True,
+              symmetries: Sequence = ()):
     """Track the paths of ``hom`` from the start points S (homogeneous coordinates on the
     patches), classify every endpoint for ``system`` at parameters p, merge duplicates,
-    and track once more with a tighter tracker the paths that failed or jumped.
+    and track once more with a tighter tracker and the power-series endgame the paths
+    that failed, whose end is not a solution, or that jumped.
 
-    With ``endgame=False`` the paths are tracked straight to s = 0 (t = 1) and refined
-    there: for a homotopy whose endpoints are known to be regular (a parameter homotopy
-    to a generic target); a path that ends singular fails, and says so.
+    With ``endgame=False`` the paths are first tracked straight to s = 0 (t = 1): the
+    fast way for a homotopy whose endpoints are expected to be regular (a parameter
+    homotopy to a generic target). A path that fails there (near a singular or a
+    diverging end, where the straight tracker takes ever smaller steps) is tracked again
+    with the endgame, which classifies such ends.
 
-    Returns (paths, solutions). Shared by :func:`solve` and the parameter homotopy.
+    ``symmetries`` (maps of a solution to a solution) declare that the start points are
+    representatives of distinct orbits: two paths that end on one solution or on
+    symmetric copies of one jumped (at least one of them), and both are tracked again.
+
+    Returns (paths, solutions, collisions): collisions are the groups of path indices
+    whose regular ends are one solution or symmetric copies of one after the retry.
+    Shared by :func:`solve` and the parameter homotopy.
     """
     Npaths = S.shape[0]
     hidx = [system.n_variables + g for g in range(len(gidx))]
@@ -210,14 +244,14 @@ def run_paths(system: System, p, hom, S: np.ndarray, gidx, o: SolveOptions, endg
     eg["retried"] = np.zeros(Npaths, dtype=bool)
     paths = _classify(system, p, S, eg, gidx, hidx, o)
     sols = _merge(paths, o.duplicate_tol)
-    # one more try, with a tighter tracker, for the paths that failed in tracking or
-    # that reached a regular solution another path reached too (a path jump)
+    collisions = _collisions(sols, symmetries, o.duplicate_tol)
     s_end = np.exp(-eg["tau"]) if "tau" in eg else np.ones(Npaths)
     again = sorted(
-        {q.index for q in paths if q.fate == FAILED and "tracking stopped" in q.message and s_end[q.index] > o.retry_above_s}
-        | {i for sol in sols if sol.fate == REGULAR and sol.multiplicity > 1 for i in sol.path_indices}
+        {q.index for q in paths
+         if q.fate == FAILED and (not endgame or s_end[q.index] > o.retry_above_s or "not a solution" in q.message)}
+        | {i for group in collisions for i in group}
     )
-    if o.retry and again and o.endgame.method == "power_series" and endgame:
+    if o.retry and again and (o.endgame.method == "power_series" or not endgame):
         idx = np.array(again)
         t2 = _tighter(o.tracker)
         e2 = replace(o.endgame, tracker=_tighter(o.endgame.tracker))
@@ -229,7 +263,31 @@ def run_paths(system: System, p, hom, S: np.ndarray, gidx, o: SolveOptions, endg
         eg["retried"][idx] = True
         paths = _classify(system, p, S, eg, gidx, hidx, o)
         sols = _merge(paths, o.duplicate_tol)
-    return paths, sols
+        collisions = _collisions(sols, symmetries, o.duplicate_tol)
+    return paths, sols, collisions
+
+
+def _collisions(sols: Sequence[Solution], symmetries: Sequence, tol: float) -> tuple[tuple[int, ...], ...]:
+    """Groups of paths that ended on one regular solution, or (with ``symmetries``) on
+    symmetric copies of one: path jumps."""
+    reg = [s for s in sols if s.fate == REGULAR]
+    groups = [set(s.path_indices) for s in reg if s.multiplicity > 1]
+    if symmetries and len(reg) > 1:
+        X = np.array([s.x for s in reg])
+        scale = 1.0 + np.max(np.abs(X), axis=1)
+        for f in symmetries:
+            Y = np.array([f(x) for x in X])
+            d = np.max(np.abs(Y[:, None, :] - X[None, :, :]), axis=2)
+            for a, b in zip(*np.nonzero(d <= tol * scale[:, None])):
+                if a != b:
+                    groups.append(set(reg[a].path_indices) | set(reg[b].path_indices))
+    merged: list[set] = []
+    for g in groups:
+        for m in [m for m in merged if m & g]:
+            g |= m
+            merged.remove(m)
+        merged.append(g)
+    return tuple(tuple(sorted(g)) for g in merged)
 
 
 def _tighter(t: TrackerOptions) -> TrackerOptions:
@@ -298,7 +356,8 @@ def _track_then_cauchy(hom, S, o: SolveOptions) -> dict:
 
 
 def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions) -> tuple[PathResult, ...]:
-    """Every path's fate: at infinity, or refined by Newton and judged by residual and condition."""
+    """Every path's fate: at infinity, or judged by Newton's method in extended precision
+    (:class:`SolveOptions`, :func:`~synthesis.homotopy.extended.newton_test`)."""
     Npaths, n = S.shape[0], system.n_variables
     Xe = eg["X"]
     ok = eg["reached_endgame"]
@@ -335,24 +394,39 @@ def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions) -> tu
     fin = np.nonzero(fates == "finite")[0]
     residual = np.full(Npaths, np.nan)
     cond = np.full(Npaths, np.nan)
-    dmax = int(system.degrees.max())
+    backward = np.full(Npaths, np.nan)
     if fin.size:
-        xr, res, cn = refine(system, affine[fin], p, o.refine_iterations)
-        affine[fin] = xr
-        residual[fin] = res
-        cond[fin] = cn
+        nt = newton_test(system, affine[fin], p, iterations=o.newton_iterations, step_tol=o.newton_step_tol,
+                         contraction=o.newton_contraction)
+        xg, resg, cng = refine(system, affine[fin], p, o.refine_iterations)
+        beg = backward_error(system, xg, p)
         for j, i in enumerate(fin):
-            rel = res[j] / (1.0 + np.max(np.abs(xr[j]))) ** dmax
-            if not np.isfinite(rel) or rel > o.residual_tol:
-                fates[i] = FAILED
-                msgs[i] = (msgs[i] + "; " if msgs[i] else "") + f"endpoint estimate is not a solution (residual {res[j]:.2e})"
+            note = msgs[i] + "; " if msgs[i] else ""
+            if nt.converged[j]:
+                fates[i] = REGULAR
+                affine[i], residual[i], cond[i], backward[i] = nt.x[j], nt.residual[j], nt.condition[j], nt.backward_error[j]
+                if nt.moved[j] > o.moved_tol:
+                    # an ill-conditioned root is approached only for s << 1 / condition: the path had not
+                    # arrived; another path reaching the same root would show as a jump (and be retried)
+                    msgs[i] = note + (f"Newton's method from the endpoint estimate converges to a regular root "
+                                      f"{nt.moved[j]:.2g} away (relative; condition number {nt.condition[j]:.1e}): "
+                                      "the path had not arrived when it stopped")
+                elif eg["failed"][i]:
+                    msgs[i] = note + "the last endgame estimate, refined by Newton, solves the system"
+                elif eg["cycle"][i] > 1:
+                    msgs[i] = note + (f"the endgame estimated winding number {int(eg['cycle'][i])}, but Newton's method "
+                                      "converges quadratically there: a regular root")
                 continue
-            sing = cn[j] > o.singular_condition or eg["cycle"][i] > 1
-            fates[i] = SINGULAR if sing else REGULAR
-            if eg["failed"][i]:
-                msgs[i] += "; the last endgame estimate, refined by Newton, solves the system"
-            elif not eg["converged"][i] and not msgs[i]:
-                msgs[i] = "endgame estimates did not settle; endpoint refined by Newton"
+            if np.isfinite(beg[j]) and beg[j] <= o.singular_backward_tol:
+                fates[i] = SINGULAR
+                affine[i], residual[i], cond[i], backward[i] = xg[j], resg[j], cng[j], beg[j]
+                msgs[i] = note + (f"backward error {beg[j]:.1e}, but Newton's method does not converge quadratically "
+                                  f"(last corrections {_last_steps(nt.steps[j])}): a singular or non-isolated solution")
+                continue
+            fates[i] = FAILED
+            residual[i], backward[i] = resg[j], beg[j]
+            msgs[i] = note + (f"endpoint estimate is not a solution (residual {resg[j]:.2e}, backward error {beg[j]:.1e}; "
+                              f"Newton corrections {_last_steps(nt.steps[j])})")
     isreal = np.zeros(Npaths, dtype=bool)
     if fin.size:
         a = affine[fin]
@@ -367,6 +441,7 @@ def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions) -> tu
             solution=affine[i] if fates[i] in (REGULAR, SINGULAR) else None,
             residual=float(residual[i]),
             condition=float(cond[i]),
+            backward_error=float(backward[i]),
             winding_number=int(eg["cycle"][i]),
             is_real=bool(isreal[i]),
             steps=int(eg["steps"][i]),
@@ -405,6 +480,7 @@ def _merge(paths: Sequence[PathResult], tol: float) -> tuple[Solution, ...]:
                 condition=best.condition,
                 path_indices=tuple(q.index for q in ms),
                 winding_numbers=tuple(q.winding_number for q in ms),
+                backward_error=best.backward_error,
             )
         )
     return tuple(out)

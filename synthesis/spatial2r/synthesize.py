@@ -26,11 +26,13 @@ import numpy as np
 from ..errors import InputError, PoseError
 from ..homotopy import Result, SolveOptions, solve
 from ..poses import Pose, as_poses
+from .degenerate import check_pose_set
 from .equations import GROUPS, UNKNOWNS, displacement_parameters
-from .mechanism import Mechanism
+from .mechanism import PERPENDICULAR_TOL, Mechanism
+from .precomputed import SIGNS
 
-#: Two canonical mechanisms closer than this (relative to the length scale on points,
-#: absolute on unit vectors) are the same mechanism.
+#: Two canonical mechanisms whose axes agree to this (as lines, :func:`same_dyad`;
+#: relative) are the same mechanism.
 SAME_MECHANISM_TOL = 1e-6
 
 
@@ -42,8 +44,11 @@ class SynthesizedMechanism:
     ``pose_residuals`` (n_poses, 2) the position (mm) and rotation (largest entry)
     error of the forward kinematics at those angles; ``equation_residual`` the
     largest |F_i| of equations (4)-(9) at the solution in scaled units;
-    ``condition`` the condition number of their Jacobian; ``paths`` the homotopy
-    paths that reached one of its sign copies.
+    ``condition`` the condition number of their (row-scaled) Jacobian; ``paths`` the
+    homotopy paths that reached one of its sign copies; ``backward_error`` the relative
+    change of the coefficients that makes the solution an exact root (double-double
+    residual); ``certified`` whether the Krawczyk test proved a box around it to hold
+    exactly one root (``certificate``: the box and, when not, why).
     """
 
     mechanism: Mechanism
@@ -54,6 +59,35 @@ class SynthesizedMechanism:
     paths: tuple[int, ...]
     certified: bool = False
     certificate: object = field(default=None, repr=False)
+    backward_error: float = float("nan")
+    length_scale: float = 1.0
+
+    @property
+    def certificate_radius(self) -> float | None:
+        """The relative radius ρ of the proven box (each unknown x_i within ρ (1 + |x_i|)
+        in solver units), or None when nothing was proven."""
+        c = self.certificate
+        return float(c.radius) if c is not None and c.certified else None
+
+    @property
+    def certificate_note(self) -> str:
+        """What the certificate proves, or why there is none."""
+        c = self.certificate
+        if c is None:
+            return "not tested (certify=False)"
+        if c.certified:
+            return c.message
+        return (f"not certified: {c.message} (condition number {self.condition:.2g}; in double-precision "
+                "intervals a root this ill-conditioned needs a box wider than the Krawczyk operator contracts)"
+                if self.condition > 1e7 else f"not certified: {c.message}")
+
+    def certificate_halfwidths(self) -> tuple[float, float] | None:
+        """Largest half-widths of the proven box: (on B and P1 in mm, on the unit vectors F and W1)."""
+        c = self.certificate
+        if c is None or not c.certified:
+            return None
+        h = (np.asarray(c.box_hi) - np.asarray(c.box_lo)) / 2
+        return float(np.max(h[[3, 4, 5, 9, 10, 11]]) * self.length_scale), float(np.max(h[[0, 1, 2, 6, 7, 8]]))
 
     # the paper's notation, at hand
     @property
@@ -110,9 +144,14 @@ class SynthesizedMechanism:
             "joint_angles_deg": self.joint_angles_deg.tolist(),
             "pose_residual": self.pose_residual,
             "equation_residual": self.equation_residual,
+            "backward_error": self.backward_error,
             "condition": self.condition,
             "paths": list(self.paths),
             "certified": self.certified,
+            "certificate_radius": self.certificate_radius,
+            "certificate_halfwidth_mm": None if self.certificate_halfwidths() is None else self.certificate_halfwidths()[0],
+            "certificate_halfwidth_unit": None if self.certificate_halfwidths() is None else self.certificate_halfwidths()[1],
+            "certificate_note": self.certificate_note,
         }
 
 
@@ -122,8 +161,11 @@ class SynthesisResult:
 
     ``mechanisms`` are sorted by arm length L2 (shortest first); an empty tuple is an
     honest answer (no real mechanism), with ``solve`` telling every path's fate.
-    ``real_solutions`` counts real solutions with their four sign copies (with the
-    parameter homotopy one path stands for its whole orbit).
+    ``real_solutions`` counts real solutions with their sign copies (with the parameter
+    homotopy one path stands for its whole orbit of four); it is 4 x the number of
+    mechanisms unless ``notes`` says why not. ``full_solve`` is the 264-path solve when
+    the parameter homotopy fell back to it for the orbits it could not track;
+    ``notes`` say what happened beyond the plain solve.
     """
 
     poses: tuple[Pose, ...]
@@ -135,6 +177,8 @@ class SynthesisResult:
     real_solutions: int = 0
     method: str = "parameter"
     fell_back: bool = False
+    full_solve: Result | None = field(default=None, repr=False)
+    notes: tuple[str, ...] = ()
 
     @property
     def projection_deviation(self) -> float:
@@ -160,9 +204,11 @@ class SynthesisResult:
             "paths": self.paths,
             "real_solutions": self.real_solutions,
             "length_scale_mm": self.length_scale,
+            "notes": list(self.notes),
             "solver": {
                 "method": self.method,
                 "fell_back_to_full_solve": self.fell_back,
+                "full_solve_paths": None if self.full_solve is None else self.full_solve.counts,
                 "start_system": self.solve.start_system,
                 "bezout_number": self.solve.bezout_number,
                 "seed": self.solve.seed,
@@ -233,42 +279,73 @@ def synthesize(
         )
     if method not in ("parameter", "multihomogeneous"):
         raise InputError(f"method = {method!r} is not known; use 'parameter' (default) or 'multihomogeneous'")
+    check_pose_set(ps)
     params, origin, L = solver_parameters(ps, length_scale)
     if system is None:
         system = two_r_system()
     fell_back = False
+    notes: list[str] = []
+    full = None
     if method == "parameter":
         result = _parameter_solve(system, params, seed, options)
-        if result.count("failed") or result.count("singular") or result.jumped:
+        bad = _bad_paths(result)
+        if bad:  # re-solve only those orbits, along a detour through a random complex member
+            result = _detour(system, params, seed, options, result, bad)
+            notes.append(f"parameter paths {list(bad)} failed or jumped on the direct path and were tracked again "
+                         "through a random complex member of the family")
+            bad = _bad_paths(result)
+        if bad:
             fell_back = True
-            result = solve(system, parameter_values=params, groups=GROUPS, seed=seed, options=options)
+            full = solve(system, parameter_values=params, groups=GROUPS, seed=seed, options=options)
+            notes.append(f"parameter paths {list(bad)} still failed or jumped; their orbits come from the full "
+                         "264-path solve, the other orbits from the parameter homotopy")
     else:
-        result = solve(system, parameter_values=params, groups=GROUPS, seed=seed, options=options)
-    per_orbit = result.start_system == "parameter"
+        result = full = solve(system, parameter_values=params, groups=GROUPS, seed=seed, options=options)
 
-    # back to mm, one canonical mechanism per sign orbit
-    found: list[tuple[Mechanism, list[int], float, float, np.ndarray]] = []
-    n_real = 0
-    for sol in result.solutions:
-        if sol.fate != "regular" or not sol.is_real:
-            continue
-        n_real += 4 if per_orbit else 1
-        x = sol.x.real
+    # candidate real regular solutions, with the sign copies of each that the solve reached
+    cands: list[tuple[np.ndarray, set, tuple[int, ...], object]] = []
+    if method == "parameter":
+        skip = set(_bad_paths(result))
+        for sol in result.solutions:
+            if sol.fate == "regular" and sol.is_real and not skip & set(sol.path_indices):
+                cands.append((sol.x.real, set(SIGNS), sol.path_indices, sol))  # one path stands for its orbit
+    if full is not None:
+        kept = [c[0] for c in cands]
+        for sol in full.solutions:
+            if sol.fate != "regular" or not sol.is_real:
+                continue
+            x = sol.x.real
+            if any(_in_orbit(x, k) for k in kept):
+                continue
+            cands.append((x, {_sign_pattern(x)}, sol.path_indices, sol))
+
+    # back to mm, one canonical mechanism per sign orbit (dyads compared as lines)
+    found: list[dict] = []
+    for x, copies, idx, sol in cands:
         F, B, W, P = x[0:3], x[3:6] * L + origin, x[6:9], x[9:12] * L + origin
         mech = Mechanism(F=F, B=B, W1=W, P1=P, T1=ps[0].matrix).canonical()
-        for k, (other, idx, res, cond, xs) in enumerate(found):
-            if _same(mech, other, L):
-                found[k] = (other, idx + list(sol.path_indices), max(res, sol.residual), max(cond, sol.condition), xs)
+        for other in found:
+            if same_dyad(mech, other["mech"], L, origin):
+                other["copies"] |= copies
+                other["paths"] += list(idx)
+                other["sols"].append(sol)
                 break
         else:
-            found.append((mech, list(sol.path_indices), sol.residual, sol.condition, x))
+            found.append({"mech": mech, "x": x, "copies": set(copies), "paths": list(idx), "sols": [sol]})
+    n_real = sum(len(f["copies"]) for f in found)
+    for k, f in enumerate(found):
+        if len(f["copies"]) < 4:
+            notes.append(f"the mechanism with L2 = {f['mech'].L2:.4f} mm: the full solve reached {len(f['copies'])} of "
+                         "its 4 sign copies (the others are exact copies under F -> -F, W1 -> -W1), so real_solutions "
+                         "is not 4 x the number of mechanisms")
     mechs = []
     evaluator = None
     if certify and found:
         from ..homotopy.certify import IntervalEvaluator, krawczyk
 
         evaluator = IntervalEvaluator(system, params)  # interval coefficients, once per solve
-    for mech, idx, res, cond, xs in found:
+    for f in found:
+        mech, xs = f["mech"], f["x"]
         angles = []
         resid = []
         for p in ps:
@@ -278,16 +355,19 @@ def synthesize(
         angles = np.array(angles)
         angles[0] = 0.0  # pose 1 is the reference by construction
         cert = krawczyk(system, xs, params, evaluator=evaluator) if certify else None
+        sols = f["sols"]
         mechs.append(
             SynthesizedMechanism(
                 mechanism=mech,
                 joint_angles=angles,
                 pose_residuals=np.array(resid),
-                equation_residual=float(res),
-                condition=float(cond),
-                paths=tuple(sorted(idx)),
+                equation_residual=float(max(q.residual for q in sols)),
+                condition=float(max(q.condition for q in sols)),
+                paths=tuple(sorted(f["paths"])),
                 certified=bool(cert is not None and cert.certified),
                 certificate=cert,
+                backward_error=float(max(q.backward_error for q in sols)),
+                length_scale=L,
             )
         )
     mechs.sort(key=lambda m: m.L2)
@@ -301,32 +381,115 @@ def synthesize(
         real_solutions=n_real,
         method=method,
         fell_back=fell_back,
+        full_solve=full if (method == "parameter" and full is not None) else None,
+        notes=tuple(notes),
     )
 
 
-def _parameter_solve(system, params: np.ndarray, seed: int, options: SolveOptions) -> Result:
-    """Track the stored sign-orbit representatives to the poses' parameters."""
+def _orbit_symmetries():
+    from .precomputed import SIGNS, sign_copy
+
+    return [lambda x, a=a, b=b: sign_copy(x, a, b) for a, b in SIGNS[1:]]
+
+
+def _parameter_solve(system, params: np.ndarray, seed: int, options: SolveOptions, start_solutions=None,
+                     via=None) -> Result:
+    """Track the stored sign-orbit representatives (or ``start_solutions`` of the stored
+    instance) to the poses' parameters; with ``via`` = (q, d) of a complex member, along
+    the two legs start -> via -> target."""
     from ..homotopy.parameter import solve_parameter
     from .precomputed import RotationFamilyPath, coefficient_interpolant, displacement_quaternions, load_start
 
     start = load_start()
+    x0 = start.solutions[start.representatives] if start_solutions is None else start_solutions
     q1, d1 = displacement_quaternions(params)
-    path = RotationFamilyPath(start.q0, start.d0, q1, d1)
+    q0, d0, p0 = start.q0, start.d0, start.parameters
+    if via is not None:
+        leg = RotationFamilyPath(q0, d0, via[0], via[1])
+        first = solve_parameter(
+            system, p0, x0, None, path=leg, groups=GROUPS, seed=seed, endgame=False, options=options,
+            coefficients_of_s=coefficient_interpolant(leg, system), symmetries=_orbit_symmetries(),
+        )
+        if not first.success:
+            return first
+        x0 = np.array([q.solution for q in first.paths])
+        q0, d0 = via
+        p0 = leg(np.zeros(1))[0][0]
+    path = RotationFamilyPath(q0, d0, q1, d1)
     return solve_parameter(
-        system, start.parameters, start.solutions[start.representatives], params,
+        system, p0, x0, params,
         path=path, groups=GROUPS, seed=seed, endgame=False, options=options,
-        coefficients_of_s=coefficient_interpolant(path, system),
+        coefficients_of_s=coefficient_interpolant(path, system), symmetries=_orbit_symmetries(),
     )
 
 
-def _same(a: Mechanism, b: Mechanism, L: float) -> bool:
-    tol = SAME_MECHANISM_TOL
-    return (
-        np.max(np.abs(a.F - b.F)) < tol
-        and np.max(np.abs(a.W1 - b.W1)) < tol
-        and np.max(np.abs(a.B - b.B)) < tol * L
-        and np.max(np.abs(a.P1 - b.P1)) < tol * L
-    )
+def _bad_paths(result: Result) -> tuple[int, ...]:
+    """Paths of a parameter solve that failed or jumped (their orbits are not known)."""
+    bad = {q.index for q in result.paths if q.fate == "failed"}
+    for group in result.collisions:
+        bad |= set(group)
+    for sol in result.jumped:
+        bad |= set(sol.path_indices)
+    return tuple(sorted(bad))
+
+
+def _detour(system, params, seed: int, options: SolveOptions, result: Result, bad) -> Result:
+    """The parameter solve with the paths ``bad`` tracked again through a random complex
+    member of the rotation family (drawn from ``seed``); the other paths are kept."""
+    from dataclasses import replace as dc_replace
+
+    from ..homotopy.solve import _collisions, _merge
+    from .precomputed import load_start, random_member
+
+    start = load_start()
+    reps = start.solutions[start.representatives]
+    rng = np.random.default_rng([seed, 17])
+    sub = _parameter_solve(system, params, seed + 1, options, start_solutions=reps[list(bad)], via=random_member(rng))
+    paths = list(result.paths)
+    for j, i in enumerate(bad):
+        q = sub.paths[j]
+        paths[i] = dc_replace(q, index=i, message=(q.message + "; " if q.message else "")
+                              + "tracked through a random complex member after failing or jumping on the direct path")
+    sols = _merge(paths, options.duplicate_tol)
+    return dc_replace(result, paths=tuple(paths), solutions=sols,
+                      collisions=_collisions(sols, _orbit_symmetries(), options.duplicate_tol))
+
+
+def _sign_pattern(x: np.ndarray) -> tuple[int, int]:
+    """(sF, sW) such that x is the sign copy (sF F, sW W1) of the canonical mechanism."""
+    F, W = x[0:3], x[6:9]
+    k = int(np.argmax(np.abs(F)))
+    sF = 1 if F[k] > 0 else -1
+    c = float(np.dot(F * sF, W))
+    if abs(c) < PERPENDICULAR_TOL:
+        sW = 1 if W[int(np.argmax(np.abs(W)))] > 0 else -1
+    else:
+        sW = 1 if c > 0 else -1
+    return sF, sW
+
+
+def _in_orbit(x: np.ndarray, y: np.ndarray, tol: float = SAME_MECHANISM_TOL) -> bool:
+    """Whether x is one of the four sign copies of y (relative max-norm)."""
+    from .precomputed import sign_orbit
+
+    scale = 1.0 + np.max(np.abs(y))
+    return bool(np.min(np.max(np.abs(sign_orbit(y) - x), axis=1)) <= tol * scale)
+
+
+def same_dyad(a: Mechanism, b: Mechanism, L: float, origin=None, tol: float = SAME_MECHANISM_TOL) -> bool:
+    """Whether two canonical mechanisms are one dyad: the same fixed axis and the same
+    moving axis at pose 1, compared as lines in Plücker coordinates (direction u, moment
+    (p - origin) x u / L) to ``tol`` relative to 1 + |moment|. The feet B and P1 of the
+    common perpendicular are not compared: when the axes are nearly parallel they lie
+    far out along the axes and move a lot for a tiny change of direction (issue 17: B
+    differing by 1e-3 mm at |B| = 9e4 mm), while the lines themselves are well defined."""
+    o = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
+    for (ua, pa), (ub, pb) in (((a.F, a.B), (b.F, b.B)), ((a.W1, a.P1), (b.W1, b.P1))):
+        ma = np.cross(pa - o, ua) / L
+        mb = np.cross(pb - o, ub) / L
+        if np.max(np.abs(ua - ub)) > tol or np.max(np.abs(ma - mb)) > tol * (1.0 + np.max(np.abs(ma))):
+            return False
+    return True
 
 
 _SYSTEM = None
