@@ -212,9 +212,10 @@ class IntervalEvaluator:
         c = self.c
         S = self.system
         Mlo, Mhi = self._monomials(lo, hi)
-        # coefficient x exponent is exact for the small integer exponents
-        dlo = self.clo[c.d_term] * c.d_factor
-        dhi = self.chi[c.d_term] * c.d_factor
+        # coefficient x exponent: an interval times an exact float, rounded outward (exact
+        # for the factors 1 and 2 of the 2R system, not for every factor: 3 c may round)
+        f = c.d_factor
+        dlo, dhi = _mul(self.clo[c.d_term], self.chi[c.d_term], f, f)
         tlo, thi = _mul(dlo, dhi, Mlo[c.d_mono], Mhi[c.d_mono])
         slo, shi = _sum_reduceat(tlo, thi, c.d_starts)
         n = S.n_equations * S.n_variables

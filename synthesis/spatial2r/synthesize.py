@@ -165,7 +165,9 @@ class SynthesisResult:
     homotopy one path stands for its whole orbit of four); it is 4 x the number of
     mechanisms unless ``notes`` says why not. ``full_solve`` is the 264-path solve when
     the parameter homotopy fell back to it for the orbits it could not track;
-    ``notes`` say what happened beyond the plain solve.
+    ``detour_solve`` the parameter homotopy along a second path (through a random complex
+    member) when paths of the first failed or jumped; ``notes`` say what happened beyond
+    the plain solve.
     """
 
     poses: tuple[Pose, ...]
@@ -178,6 +180,7 @@ class SynthesisResult:
     method: str = "parameter"
     fell_back: bool = False
     full_solve: Result | None = field(default=None, repr=False)
+    detour_solve: Result | None = field(default=None, repr=False)
     notes: tuple[str, ...] = ()
 
     @property
@@ -208,6 +211,7 @@ class SynthesisResult:
             "solver": {
                 "method": self.method,
                 "fell_back_to_full_solve": self.fell_back,
+                "detour_paths": None if self.detour_solve is None else self.detour_solve.counts,
                 "full_solve_paths": None if self.full_solve is None else self.full_solve.counts,
                 "start_system": self.solve.start_system,
                 "bezout_number": self.solve.bezout_number,
@@ -285,39 +289,48 @@ def synthesize(
         system = two_r_system()
     fell_back = False
     notes: list[str] = []
-    full = None
+    full = detour = None
     if method == "parameter":
         result = _parameter_solve(system, params, seed, options)
         bad = _bad_paths(result)
-        if bad:  # re-solve only those orbits, along a detour through a random complex member
-            result = _detour(system, params, seed, options, result, bad)
-            notes.append(f"parameter paths {list(bad)} failed or jumped on the direct path and were tracked again "
-                         "through a random complex member of the family")
-            bad = _bad_paths(result)
-        if bad:
-            fell_back = True
-            full = solve(system, parameter_values=params, groups=GROUPS, seed=seed, options=options)
-            notes.append(f"parameter paths {list(bad)} still failed or jumped; their orbits come from the full "
-                         "264-path solve, the other orbits from the parameter homotopy")
+        if bad:  # all orbits along another path, through a random complex member of the family
+            rng = np.random.default_rng([seed, 17])
+            from .precomputed import random_member
+
+            detour = _parameter_solve(system, params, seed + 1, options, via=random_member(rng))
+            notes.append(f"parameter paths {list(bad)} failed or jumped on the direct path; all six orbits were "
+                         "tracked again through a random complex member of the family (the paths to the target "
+                         "differ, so the orbits may arrive in another order), and the orbits of both runs are kept")
+            if _bad_paths(detour):
+                fell_back = True
+                full = solve(system, parameter_values=params, groups=GROUPS, seed=seed, options=options)
+                notes.append(f"the detour too had failed or jumping paths {list(_bad_paths(detour))}; the full "
+                             "264-path solve supplies the orbits neither run reached, the others are kept")
     else:
         result = full = solve(system, parameter_values=params, groups=GROUPS, seed=seed, options=options)
 
     # candidate real regular solutions, with the sign copies of each that the solve reached
     cands: list[tuple[np.ndarray, set, tuple[int, ...], object]] = []
+    kept: list[np.ndarray] = []
+
+    def add(x, copies, idx, sol):
+        if not any(_in_orbit(x, k) for k in kept):
+            kept.append(x)
+        cands.append((x, copies, idx, sol))
+
     if method == "parameter":
-        skip = set(_bad_paths(result))
-        for sol in result.solutions:
-            if sol.fate == "regular" and sol.is_real and not skip & set(sol.path_indices):
-                cands.append((sol.x.real, set(SIGNS), sol.path_indices, sol))  # one path stands for its orbit
+        for run in (result, detour):
+            if run is None:
+                continue
+            skip = set(_bad_paths(run))
+            for sol in run.solutions:
+                if sol.fate == "regular" and sol.is_real and not skip & set(sol.path_indices):
+                    add(sol.x.real, set(SIGNS), sol.path_indices, sol)  # one path stands for its orbit
     if full is not None:
-        kept = [c[0] for c in cands]
+        seen = list(kept)
         for sol in full.solutions:
-            if sol.fate != "regular" or not sol.is_real:
-                continue
-            x = sol.x.real
-            if any(_in_orbit(x, k) for k in kept):
-                continue
-            cands.append((x, {_sign_pattern(x)}, sol.path_indices, sol))
+            if sol.fate == "regular" and sol.is_real and not any(_in_orbit(sol.x.real, k) for k in seen):
+                add(sol.x.real, {_sign_pattern(sol.x.real)}, sol.path_indices, sol)
 
     # back to mm, one canonical mechanism per sign orbit (dyads compared as lines)
     found: list[dict] = []
@@ -382,6 +395,7 @@ def synthesize(
         method=method,
         fell_back=fell_back,
         full_solve=full if (method == "parameter" and full is not None) else None,
+        detour_solve=detour,
         notes=tuple(notes),
     )
 
@@ -392,16 +406,16 @@ def _orbit_symmetries():
     return [lambda x, a=a, b=b: sign_copy(x, a, b) for a, b in SIGNS[1:]]
 
 
-def _parameter_solve(system, params: np.ndarray, seed: int, options: SolveOptions, start_solutions=None,
-                     via=None) -> Result:
-    """Track the stored sign-orbit representatives (or ``start_solutions`` of the stored
-    instance) to the poses' parameters; with ``via`` = (q, d) of a complex member, along
-    the two legs start -> via -> target."""
+def _parameter_solve(system, params: np.ndarray, seed: int, options: SolveOptions, via=None) -> Result:
+    """Track the stored sign-orbit representatives to the poses' parameters; with ``via``
+    = (q, d) of a complex member, along the two legs start -> via -> target (when the
+    first leg fails, its result is returned: its paths say so, and its solutions, at a
+    complex member, are not real)."""
     from ..homotopy.parameter import solve_parameter
     from .precomputed import RotationFamilyPath, coefficient_interpolant, displacement_quaternions, load_start
 
     start = load_start()
-    x0 = start.solutions[start.representatives] if start_solutions is None else start_solutions
+    x0 = start.solutions[start.representatives]
     q1, d1 = displacement_quaternions(params)
     q0, d0, p0 = start.q0, start.d0, start.parameters
     if via is not None:
@@ -431,28 +445,6 @@ def _bad_paths(result: Result) -> tuple[int, ...]:
     for sol in result.jumped:
         bad |= set(sol.path_indices)
     return tuple(sorted(bad))
-
-
-def _detour(system, params, seed: int, options: SolveOptions, result: Result, bad) -> Result:
-    """The parameter solve with the paths ``bad`` tracked again through a random complex
-    member of the rotation family (drawn from ``seed``); the other paths are kept."""
-    from dataclasses import replace as dc_replace
-
-    from ..homotopy.solve import _collisions, _merge
-    from .precomputed import load_start, random_member
-
-    start = load_start()
-    reps = start.solutions[start.representatives]
-    rng = np.random.default_rng([seed, 17])
-    sub = _parameter_solve(system, params, seed + 1, options, start_solutions=reps[list(bad)], via=random_member(rng))
-    paths = list(result.paths)
-    for j, i in enumerate(bad):
-        q = sub.paths[j]
-        paths[i] = dc_replace(q, index=i, message=(q.message + "; " if q.message else "")
-                              + "tracked through a random complex member after failing or jumping on the direct path")
-    sols = _merge(paths, options.duplicate_tol)
-    return dc_replace(result, paths=tuple(paths), solutions=sols,
-                      collisions=_collisions(sols, _orbit_symmetries(), options.duplicate_tol))
 
 
 def _sign_pattern(x: np.ndarray) -> tuple[int, int]:
