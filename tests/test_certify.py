@@ -62,12 +62,69 @@ def test_refuses_a_point_that_is_not_a_root_and_a_singular_root():
     assert not krawczyk(D, [1.0, 1.0]).certified
 
 
-def test_the_seed_002_mechanisms_are_certified(seed002_result):
+def _solution_vector(m, result):
+    """The mechanism in solver units (F, (B - o)/L, W1, (P1 - o)/L)."""
+    o, L = result.origin, result.length_scale
+    return np.concatenate([m.F, (m.B - o) / L, m.W1, (m.P1 - o) / L])
+
+
+def test_the_seed_002_mechanisms_are_certified_and_the_box_holds_the_reported_point(seed002_result):
+    from synthesis.spatial2r.precomputed import sign_orbit
+
     for m in seed002_result.mechanisms:
         assert m.certified and m.certificate.certified
         c = m.certificate
-        # the proven box is tiny and holds the reported solution (in solver units)
-        assert np.all(c.box_hi - c.box_lo < 1e-9)
+        # the box is small and holds the reported mechanism (one of its sign copies: the one the path reached)
+        inside = [bool(np.all(c.box_lo <= x) and np.all(x <= c.box_hi)) for x in sign_orbit(_solution_vector(m, seed002_result))]
+        assert sum(inside) == 1
+        assert np.all(c.box_hi - c.box_lo <= 2.001 * m.certificate_radius * (1 + np.abs(c.box_hi)))
+        assert m.as_dict()["certificate_radius"] == m.certificate_radius
+
+
+def test_krawczyk_certificates_of_seed_002_confirmed_in_arb_ball_arithmetic(seed002_result, seed002_poses):
+    """The same Krawczyk test, K(X) inside X, in python-flint's arb ball arithmetic on the
+    sympy source of equations (4)-(9): an independent implementation of every interval
+    operation (arb's rigorous error bounds instead of our ulp widening)."""
+    flint = pytest.importorskip("flint")
+    from synthesis.spatial2r.equations import constraint_equations
+    from synthesis.spatial2r.synthesize import solver_parameters
+
+    eq = constraint_equations()
+    args = list(eq.unknowns) + list(eq.parameters)
+    F = sp.lambdify(args, list(eq.expressions), modules=[{}])
+    J = sp.lambdify(args, list(sp.Matrix(eq.expressions).jacobian(eq.unknowns)), modules=[{}])
+    p, _, _ = solver_parameters(seed002_poses.poses)
+    P = [flint.arb(float(v)) for v in p]  # floats are exact in arb
+    n = 12
+    for m in seed002_result.mechanisms:
+        c = m.certificate
+        X = [flint.arb(float(a)).union(flint.arb(float(b))) for a, b in zip(c.box_lo, c.box_hi)]
+        xt = [flint.arb(float(v)) for v in (c.box_lo + c.box_hi) / 2]  # a float point of the box
+        Jm = np.array([float(flint.arb(v).mid()) for v in J(*xt, *P)]).reshape(n, n)
+        Y = np.linalg.inv(Jm)
+        Ya = flint.arb_mat(n, n, [flint.arb(float(v)) for v in Y.ravel()])
+        Fx = flint.arb_mat(n, 1, F(*xt, *P))
+        JX = flint.arb_mat(n, n, [flint.arb(v) for v in J(*X, *P)])
+        D = flint.arb_mat(n, 1, [X[i] - xt[i] for i in range(n)])
+        K = flint.arb_mat(n, 1, xt) - Ya * Fx + (flint.arb_mat(n, n, np.eye(n).ravel().tolist()) - Ya * JX) * D
+        assert all(X[i].contains_interior(K[i, 0]) for i in range(n))
+        # and it fails on a box around a point that is no root (moved by 1e-6)
+        Xb = [flint.arb(float(a) + 1e-6, float(b - a) / 2) for a, b in zip(c.box_lo, c.box_hi)]
+        xb = [flint.arb(float(v) + 1e-6) for v in (c.box_lo + c.box_hi) / 2]
+        Kb = flint.arb_mat(n, 1, xb) - Ya * flint.arb_mat(n, 1, F(*xb, *P)) + \
+            (flint.arb_mat(n, n, np.eye(n).ravel().tolist()) - Ya * flint.arb_mat(n, n, J(*Xb, *P))) * \
+            flint.arb_mat(n, 1, [Xb[i] - xb[i] for i in range(n)])
+        assert not all(Xb[i].contains_interior(Kb[i, 0]) for i in range(n))
+
+
+def test_interval_jacobian_rounds_coefficient_times_exponent_outward():
+    """Exponent 3: c = 0.1 (not a float exactly) times 3 rounds; the enclosure must hold 3 x 0.1."""
+    from synthesis.homotopy.certify import IntervalEvaluator
+
+    S = System([sp.Rational(1, 10) * x**3 + y, y - 1], [x, y])
+    ev = IntervalEvaluator(S)
+    lo, hi = ev.J(np.array([1.0, 1.0]), np.array([1.0, 1.0]))
+    assert Fraction(lo[0, 0]) <= 3 * Fraction(1, 10) <= Fraction(hi[0, 0]) and lo[0, 0] < hi[0, 0]
 
 
 def test_parametric_system_certified_at_float_parameters():
