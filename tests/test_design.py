@@ -132,10 +132,16 @@ def test_reproduction_table(fast):
     _, out = fast
     rep = {r["quantity"]: r for r in json.loads((out / "result.json").read_text())["reproduction"]}
     assert rep["real mechanisms through the three poses (Table 1)"]["reproduced"] is True
-    assert rep["axis angle alpha (deg, §4.1)"]["paper"] == 7.6073 and rep["axis angle alpha (deg, §4.1)"]["reproduced"]
+    doc = json.loads((out / "result.json").read_text())
+    mech = {k: np.array(v) for k, v in doc["mechanism"].items() if k in ("F", "B", "W1", "P1")}
+    # ours, against closed forms from the mechanism's axes: alpha = angle(F, W1), L1 = |P1 - B|
+    alpha = math.degrees(math.acos(float(mech["F"] @ mech["W1"] / np.linalg.norm(mech["F"]) / np.linalg.norm(mech["W1"]))))
+    assert rep["axis angle alpha (deg, §4.1)"]["ours"] == pytest.approx(alpha, abs=5e-5)  # printed to 4 decimals
+    assert rep["axis angle alpha (deg, §4.1)"]["reproduced"]
+    assert rep["L1 (mm, §4.1)"]["ours"] == pytest.approx(np.linalg.norm(mech["P1"] - mech["B"]), abs=5e-5)
     assert rep["L1 (mm, §4.1)"]["reproduced"] is True
     lb = next(r for q, r in rep.items() if q.startswith("Lb"))
-    assert lb["reproduced"] is False and lb["paper"] == 188.3 and lb["ours"] > 198.0  # docs: Lb >= 198.17 mm
+    assert lb["reproduced"] is False and lb["ours"] > 198.0  # docs: Lb >= 198.17 mm, the paper prints 188.3
     assert rep["pitch curves (Fig. 12)"]["reproduced"] is None  # the figure is missing from the text
 
 

@@ -10,9 +10,8 @@ import pytest
 
 from synthesis import drives
 from synthesis.errors import InputError
+from synthesis.experiments import published
 from synthesis.experiments.published import (
-    SEED001_TABLE3_DOUBLE,
-    SEED001_TABLE4_DOUBLE,
     SEED001_TABLE7,
     SEED001_TABLE8,
     SEED001_TABLE9,
@@ -25,6 +24,22 @@ from synthesis.experiments.published import (
 def half_up(x: float, digits: int) -> float:
     """Round half away from zero, as printed tables do (Python's round() rounds 98.125 to 98.12)."""
     return float(Decimal(repr(float(x))).quantize(Decimal(1).scaleb(-digits), rounding=ROUND_HALF_UP))
+
+
+# Printed in seed 001 and typed here from the paper (expected values are not taken from the
+# package under test): Tables 3 and 4, double-incision duckbill, simulated resistance (N), and
+# the "Average value" rows of Tables 7 and 8.
+SEED001_TABLE3_DOUBLE = (259.5, 261.4, 275.9, 285.7, 303.6)
+SEED001_TABLE4_DOUBLE = (225.3, 246.8, 278.9, 339.3, 368.4)
+TABLE7_PRINTED_AVERAGE = (259.5, 261.4, 275.9, 285.7, 303.6)
+TABLE8_PRINTED_AVERAGE = (259.5, 238.5, 255.1, 271.3, 309.9)
+
+
+def test_the_package_carries_the_printed_tables():
+    assert published.SEED001_TABLE3_DOUBLE == SEED001_TABLE3_DOUBLE
+    assert published.SEED001_TABLE4_DOUBLE == SEED001_TABLE4_DOUBLE
+    assert published.SEED001_TABLE7["printed_average"] == TABLE7_PRINTED_AVERAGE
+    assert published.SEED001_TABLE8["printed_average"] == TABLE8_PRINTED_AVERAGE
 
 
 # Table 9 printed rates (%), depth averages, overall; Table 10 CVs; Table 11 mean; efficiency
@@ -53,7 +68,7 @@ def test_screw_lead_slenderness_torque_power():
     drive = drives.size_screw_drive()
     assert drive.lead_mm == pytest.approx(10.0)                 # eq. (4): 60 x 500 / 3000
     assert drive.slender_enough                                 # eq. (5): 15 x 60 = 900 > 400
-    assert not (15 * 6 > 400)                                   # the paper's substitution as printed
+    assert not drives.screw_slender_enough(15, 400, ratio=6)    # the paper's substitution "15 x 6 > 400"
     assert round(drive.torque_nm, 2) == 0.61                    # eq. (6)
     # eq. (7) is garbled; P = 2 pi n T / 60 = F v (closed form): 383.28 N x 0.5 m/s = 191.64 W
     assert drive.power_kw * 1000 == pytest.approx(383.28 * 0.5, rel=1e-9)
@@ -83,10 +98,9 @@ def test_opening_angle_chain_of_eqs_9_10_and_printed_eq11():
     assert math.cos(printed) == pytest.approx(1 - 2 * L * em2 / (d1e * om1))
     assert abs(printed - theta) > 0.1
     # the paper's pair, 40 deg at 10 mm, fixes only EM2 / (D1E OM1)
-    assert math.sin(math.radians(20)) / 10 == pytest.approx(0.0342, abs=5e-5)
-    assert math.sin(math.radians(20)) ** 2 / 10 == pytest.approx(0.0117, abs=5e-5)
-    r = math.sin(math.radians(20)) / 10
-    assert math.degrees(drives.opening_angle(10, r, 1, 1)) == pytest.approx(40)
+    # the ratios of the docstring: 40 deg at 10 mm needs EM2/(D1E OM1) = 0.0342 /mm (0.0117 /mm as printed)
+    assert math.degrees(drives.opening_angle(10, 0.0342, 1, 1)) == pytest.approx(40, abs=0.01)
+    assert math.degrees(drives.opening_angle_as_printed(10, 0.0117, 1, 1)) == pytest.approx(40, abs=0.02)
     with pytest.raises(InputError):
         drives.opening_angle(100, em2, d1e, om1)
 
@@ -99,7 +113,8 @@ def test_planting_cycle_timing():
     mid = drives.planting_cycle(7200)
     assert mid.cycle_s == pytest.approx(4.0) and mid.phase_s == pytest.approx(1.0)
     assert 300 <= mid.descent_speed_mm_s <= 500                 # the planting speeds tested
-    assert round(T11_MEAN / (640 / 8), 2) == 4.04
+    field = drives.planting_cycle(drives.planting_efficiency(640, T11_MEAN))
+    assert round(field.cycle_s, 2) == 4.04 == round(T11_MEAN / 80, 2)  # 80 cycles of 8 plants
 
 
 def test_table9_success_rates():
@@ -153,19 +168,19 @@ def test_tables7_8_bench_against_simulation():
     = 8.66 % nor 29.33/339.3 = 8.65 %; and at 60 mm the error is 5.86 %,
     not 'below 5 %'."""
     m7 = np.mean(SEED001_TABLE7["repeats"], axis=0)
-    assert SEED001_TABLE7["printed_average"] == SEED001_TABLE3_DOUBLE
-    assert not np.allclose(m7, SEED001_TABLE7["printed_average"], atol=0.05)
+    assert not np.allclose(m7, TABLE7_PRINTED_AVERAGE, atol=0.05)
     assert round(m7[-1] - SEED001_TABLE3_DOUBLE[-1], 1) == 21.2
     err7 = 100 * drives.relative_error(m7, SEED001_TABLE3_DOUBLE)
     assert round(err7[-1], 2) == 6.99 and np.all(err7[:-1] < 5)        # unrounded: 21.23 / 303.6
-    assert round(100 * 21.2 / SEED001_TABLE3_DOUBLE[-1], 2) == 6.98    # printed: the rounded 21.2 N
+    printed7 = 100 * drives.relative_error(np.array(SEED001_TABLE3_DOUBLE) + 21.2, SEED001_TABLE3_DOUBLE)
+    assert round(printed7[-1], 2) == 6.98                              # printed: from the rounded 21.2 N
     m8 = np.mean(SEED001_TABLE8["repeats"], axis=0)
-    printed8 = SEED001_TABLE8["printed_average"]
+    printed8 = TABLE8_PRINTED_AVERAGE
     assert np.allclose(np.round(m8[:3], 1), printed8[1:4], atol=1e-9)
     assert 0 < m8[3] - printed8[4] < 0.1                               # 309.97 printed as 309.9
     err8 = 100 * drives.relative_error(m8, SEED001_TABLE4_DOUBLE)
-    assert round(SEED001_TABLE4_DOUBLE[3] - printed8[4], 1) == 29.4
-    assert round(100 * 29.4 / SEED001_TABLE4_DOUBLE[3], 2) == 8.66    # printed 8.67 %: off by 0.01
+    from_printed = 100 * drives.relative_error(np.array(printed8[1:]), np.array(SEED001_TABLE4_DOUBLE[:4]))
+    assert round(from_printed[3], 2) == 8.66                           # printed 8.67 %: off by 0.01
     assert round(SEED001_TABLE4_DOUBLE[3] - m8[3], 1) == 29.3 and round(err8[3], 2) == 8.65
     assert round(err8[0], 2) == 5.86
 

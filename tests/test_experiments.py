@@ -35,14 +35,29 @@ from synthesis.experiments import (
 )
 from synthesis.experiments import command
 from synthesis.experiments.figures import surface_figure
+from synthesis.experiments import published
 from synthesis.experiments.published import (
     SEED001_FACTORS,
-    SEED003_EQ4,
     SEED003_FACTORS,
-    SEED003_ROW17_SCORE,
     seed001_table5,
     seed003_table2,
 )
+
+# Printed in seed 003 and typed here from the paper (expected values are not taken from the
+# package under test): eq. (4) in coded units, and the score 62.15 of Table 2's row 17.
+SEED003_EQ4 = {
+    "Y1": {"1": 15.2, "A": -1.5, "B": -4.5, "C": -2.5, "AB": 1.25, "AC": 1.25,
+           "A^2": -1.48, "B^2": 1.02, "C^2": 1.53},
+    "Y2": {"1": 1.13, "A": -0.1162, "B": -0.24, "C": -0.0563, "AB": -0.075, "BC": 0.035,
+           "A^2": 0.1313, "B^2": 0.0437, "C^2": 0.0813},
+    "Y3": {"1": 94.8, "A": -2.25, "B": -4.25, "C": -1.0, "AB": -1.5, "A^2": -2.15},
+}
+SEED003_ROW17_SCORE = 62.15
+
+
+def test_the_package_carries_the_printed_eq4_and_row17_score():
+    assert published.SEED003_EQ4 == SEED003_EQ4
+    assert published.SEED003_ROW17_SCORE == SEED003_ROW17_SCORE
 
 # ----------------------------------------------------------------- published numbers
 
@@ -207,7 +222,7 @@ def test_table6_hierarchical_sums_of_squares_match_design_expert(fit001):
     # printed total 1.25 x 10^5: Table 5 gives 125,509 (1.26 x 10^5); the table's own model +
     # residual, 17 x 6984.75 + 6689.83 = 125,431, gives the printed 1.25 x 10^5 (see below)
     assert f"{t.total.ss:.2e}" == "1.26e+05"
-    assert f"{17 * 6984.75 + 6689.83:.2e}" == "1.25e+05"
+    assert f"{t.model.ss + t.residual.ss:.2e}" == "1.26e+05"  # ours add up; the paper's do not
     assert t.model.p < 1e-4
     # lack of fit at the printed precision
     assert round(t.lack_of_fit.f, 2) == TABLE6_LOF["f"]

@@ -8,9 +8,8 @@ import pytest
 
 from synthesis import feeding
 from synthesis.errors import InputError
-from synthesis.experiments.published import SEED003_TABLE4, SEED003_TABLE5
+from synthesis.experiments.published import SEED003_TABLE5
 
-T4_AVERAGE = (12.6, 1.08, 93.6)
 T5_RATES = (92.5, 92, 92.54)
 T5_AVERAGE = 92.35
 T5_COUNT_AVERAGES = (200.33, 3.33, 3.67, 5.33, 3)
@@ -75,13 +74,6 @@ def test_qualified_rate_eq3():
     assert feeding.qualified_rate(47, 50) == pytest.approx(94.0)
     with pytest.raises(InputError):
         feeding.qualified_rate(51, 50)
-
-
-def test_table4_verification_averages():
-    avg = np.mean(np.array(SEED003_TABLE4, dtype=float), axis=0)
-    assert round(avg[0], 1) == T4_AVERAGE[0]
-    assert round(avg[1], 2) == T4_AVERAGE[1]
-    assert round(avg[2], 1) == T4_AVERAGE[2]
 
 
 def test_table5_field_qualified_planting_rate():

@@ -6,10 +6,8 @@ import numpy as np
 import pytest
 
 from synthesis.poses import read_poses
+import synthesis.posture as posture
 from synthesis.posture import (
-    ARM_DESIGN_ANGLE_DEG,
-    REQUIREMENT_RANGES_DEG,
-    TABLE2_THEORETICAL_DEG,
     candidate_angles,
     lateral_angle,
     line_angle,
@@ -20,6 +18,19 @@ from synthesis.posture import (
 )
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+# Seed 002 as printed (typed here from the paper, not taken from the package under test):
+# Table 2's theoretical posture angles, the arm's design angle (§5.1, "The design angle of the
+# transplanting arm structure was 15°") and the requirements of §2 (2), (6).
+TABLE2_THEORETICAL_DEG = {"clamping": 9.44, "extracting": 19.13, "pushing": 69.37, "lateral": 4.94}
+ARM_DESIGN_ANGLE_DEG = 15.0
+REQUIREMENT_RANGES_DEG = {"clamping": (-5.0, 15.0), "pushing": (45.0, 65.0), "lateral": (-20.0, 20.0)}
+
+
+def test_the_package_carries_the_printed_table2_and_requirements():
+    assert posture.TABLE2_THEORETICAL_DEG == TABLE2_THEORETICAL_DEG
+    assert posture.ARM_DESIGN_ANGLE_DEG == ARM_DESIGN_ANGLE_DEG
+    assert posture.REQUIREMENT_RANGES_DEG == REQUIREMENT_RANGES_DEG
 
 
 @pytest.fixture(scope="module")
