@@ -135,3 +135,22 @@ def test_sweep_command(tmp_path, capsys):
     rc = main(["sweep", str(tmp_path / "none.toml"), "--out", str(tmp_path / "p")])
     out, err = capsys.readouterr()
     assert rc == 2 and err.count("\n") == 1 and "does not exist" in err and not (tmp_path / "p").exists()
+
+
+def test_a_sweep_row_equals_a_direct_synthesis_of_its_perturbed_poses(local_table):
+    """The row's mechanism, against synthesize() on poses moved here by hand (rotation about
+    the machine z axis applied on the left, translations added), not by perturbed_poses."""
+    from synthesis.spatial2r import synthesize
+
+    spec = SweepSpec.from_mapping(SPEC)
+    row = local_table.sort_values(["sample", "mechanism"]).iloc[1]
+    T1, T2, T3 = (np.array(T) for T in spec.poses)
+    c, s = math.cos(math.radians(row["T1_rz"])), math.sin(math.radians(row["T1_rz"]))
+    T1[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]) @ T1[:3, :3]
+    T1[2, 3] += row["T1_dz"]
+    T3[0, 3] += row["T3_dx"]
+    direct = synthesize([T1, T2, T3]).mechanisms[int(row["mechanism"]) - 1]
+    for name in ("F", "B", "W1", "P1"):
+        got = np.array([row[f"{name}_{a}"] for a in "xyz"])
+        assert np.allclose(got, getattr(direct, name), rtol=0, atol=1e-9 if name in ("F", "W1") else 1e-6)
+    assert row["L1"] == pytest.approx(direct.L1, abs=1e-6) and row["certified"] == direct.certified
