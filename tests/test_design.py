@@ -343,3 +343,24 @@ def test_docs_list_every_key_of_the_design_file():
             assert f"`[{section}]`" in doc, section
         for name in keys:
             assert f"| `{name}` |" in doc, f"{section}.{name}"
+
+
+def test_tune_in_process_gives_the_design_runs_nodes_to_1e_9(fast, tmp_path):
+    """Issue 17: node 3 was 48.72 deg in-process and 49.28 deg from the CLI. The entry points
+    differ only in the options they pass: `synthesis design` tunes with the design file's
+    [tuning] settings and root_distance = its plane N (493.4847 mm), TuningOptions() defaults
+    to 4 starts, 360 samples and the plane through the tip, the notebook to 1 start on 180
+    samples. With the same options the API reproduces the design run exactly."""
+    from synthesis.motion import default_scene, linear_law_curve, tune
+    from synthesis.spatial2r import synthesize
+
+    _, out = fast
+    doc = json.loads((out / "result.json").read_text())
+    cli = np.array([n["theta2_deg"] for n in doc["curve"]["after"]])
+    (tmp_path / "fast.toml").write_text(FAST, encoding="utf-8")
+    spec = load_design(tmp_path / "fast.toml")
+    m = synthesize(spec.poses).mechanisms[0]
+    plane_n = float(spec.synthesis["plane_n_mm"])
+    t = tune(m.mechanism, linear_law_curve(m.joint_angles), default_scene(m.mechanism.T1),
+             options=spec.tuning_options(plane_n))
+    assert np.max(np.abs(np.degrees(t.after.curve.theta2) - cli)) < 1e-9
