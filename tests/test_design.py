@@ -132,10 +132,16 @@ def test_reproduction_table(fast):
     _, out = fast
     rep = {r["quantity"]: r for r in json.loads((out / "result.json").read_text())["reproduction"]}
     assert rep["real mechanisms through the three poses (Table 1)"]["reproduced"] is True
-    assert rep["axis angle alpha (deg, §4.1)"]["paper"] == 7.6073 and rep["axis angle alpha (deg, §4.1)"]["reproduced"]
+    doc = json.loads((out / "result.json").read_text())
+    mech = {k: np.array(v) for k, v in doc["mechanism"].items() if k in ("F", "B", "W1", "P1")}
+    # ours, against closed forms from the mechanism's axes: alpha = angle(F, W1), L1 = |P1 - B|
+    alpha = math.degrees(math.acos(float(mech["F"] @ mech["W1"] / np.linalg.norm(mech["F"]) / np.linalg.norm(mech["W1"]))))
+    assert rep["axis angle alpha (deg, §4.1)"]["ours"] == pytest.approx(alpha, abs=5e-5)  # printed to 4 decimals
+    assert rep["axis angle alpha (deg, §4.1)"]["reproduced"]
+    assert rep["L1 (mm, §4.1)"]["ours"] == pytest.approx(np.linalg.norm(mech["P1"] - mech["B"]), abs=5e-5)
     assert rep["L1 (mm, §4.1)"]["reproduced"] is True
     lb = next(r for q, r in rep.items() if q.startswith("Lb"))
-    assert lb["reproduced"] is False and lb["paper"] == 188.3 and lb["ours"] > 198.0  # docs: Lb >= 198.17 mm
+    assert lb["reproduced"] is False and lb["ours"] > 198.0  # docs: Lb >= 198.17 mm, the paper prints 188.3
     assert rep["pitch curves (Fig. 12)"]["reproduced"] is None  # the figure is missing from the text
 
 
@@ -337,3 +343,24 @@ def test_docs_list_every_key_of_the_design_file():
             assert f"`[{section}]`" in doc, section
         for name in keys:
             assert f"| `{name}` |" in doc, f"{section}.{name}"
+
+
+def test_tune_in_process_gives_the_design_runs_nodes_to_1e_9(fast, tmp_path):
+    """Issue 17: node 3 was 48.72 deg in-process and 49.28 deg from the CLI. The entry points
+    differ only in the options they pass: `synthesis design` tunes with the design file's
+    [tuning] settings and root_distance = its plane N (493.4847 mm), TuningOptions() defaults
+    to 4 starts, 360 samples and the plane through the tip, the notebook to 1 start on 180
+    samples. With the same options the API reproduces the design run exactly."""
+    from synthesis.motion import default_scene, linear_law_curve, tune
+    from synthesis.spatial2r import synthesize
+
+    _, out = fast
+    doc = json.loads((out / "result.json").read_text())
+    cli = np.array([n["theta2_deg"] for n in doc["curve"]["after"]])
+    (tmp_path / "fast.toml").write_text(FAST, encoding="utf-8")
+    spec = load_design(tmp_path / "fast.toml")
+    m = synthesize(spec.poses).mechanisms[0]
+    plane_n = float(spec.synthesis["plane_n_mm"])
+    t = tune(m.mechanism, linear_law_curve(m.joint_angles), default_scene(m.mechanism.T1),
+             options=spec.tuning_options(plane_n))
+    assert np.max(np.abs(np.degrees(t.after.curve.theta2) - cli)) < 1e-9
