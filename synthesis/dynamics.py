@@ -369,7 +369,8 @@ def dynamics_model(mechanism, plane_n: float | None = None, gear_design=None,
     ``plane_n`` the plane-N distance (default: the gear design's, else the plane through the
     tip); ``gear_design`` a GearTrainDesign or None (no train: only the two joints);
     ``urdf`` a URDF text to use instead of exporting one (it needs ``carrier_joint``,
-    ``arm_joint`` and the frame ``tip``).
+    ``arm_joint`` and the frame ``tip``; a revolute ``intermediate_joint`` child of the carrier,
+    if it has one, is taken as the shaft, ``h(theta1)``, of a train given as motion only).
     """
     import pinocchio as pin
 
@@ -394,7 +395,10 @@ def dynamics_model(mechanism, plane_n: float | None = None, gear_design=None,
     jc, ja = (model.getJointId(n) for n in JOINT_NAMES)
     fid = model.getFrameId(TIP_FRAME)
     gears: tuple[GearMass, ...] = ()
-    ji = None
+    ji = model.getJointId(INTERMEDIATE_JOINT) if model.existJointName(INTERMEDIATE_JOINT) else None
+    if gear_design is not None and ji is not None:
+        raise MechanismError(f"the URDF already has a joint {INTERMEDIATE_JOINT!r}; give either the gear design "
+                             "or a URDF that models the shaft, not both")
     if gear_design is not None:
         mat = material(options.material)
         gears = gear_masses(gear_design, mat.density_kg_m3)

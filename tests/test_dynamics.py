@@ -1,0 +1,308 @@
+"""Inverse dynamics through the gear train (synthesis.dynamics), held to independent computations:
+closed forms of a planar linkage, Lagrange's equations by finite differences of Pinocchio's
+kinetic and potential energy, the energy balance, the closed-form forward kinematics, closed
+forms of gear solids, and seed 001's own motor choice."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from synthesis import dynamics as D
+from synthesis.errors import InputError
+
+G0 = 9.80665
+
+# -- a planar linkage with closed forms -----------------------------------------------------------
+# carrier: rod of mass m1, length L along x, about z at the origin; arm: joint at (L, 0, 0), mass m2 at
+# offset c; seedling point mass at the tip offset e; a disc (mass md, axial inertia J, centre on its axis)
+# on the intermediate joint at (d, 0, 0). Gravity along -y.
+M1, L, M2, C, E, MD, DD, J = 0.8, 0.12, 0.5, (0.03, -0.15), (0.01, -0.25), 0.3, 0.06, 2e-4
+
+
+def _planar_urdf() -> str:
+    lim = '<limit lower="-40" upper="40" effort="1" velocity="1"/>'
+    izz1 = M1 * L * L / 12
+    return f"""<?xml version="1.0"?>
+<robot name="planar">
+  <link name="base_link"/>
+  <joint name="carrier_joint" type="revolute"><parent link="base_link"/><child link="carrier"/>
+    <origin xyz="0 0 0"/><axis xyz="0 0 1"/>{lim}</joint>
+  <link name="carrier"><inertial><origin xyz="{L / 2} 0 0"/><mass value="{M1}"/>
+    <inertia ixx="1e-5" ixy="0" ixz="0" iyy="{izz1}" iyz="0" izz="{izz1}"/></inertial></link>
+  <joint name="arm_joint" type="revolute"><parent link="carrier"/><child link="arm"/>
+    <origin xyz="{L} 0 0"/><axis xyz="0 0 1"/>{lim}</joint>
+  <link name="arm"><inertial><origin xyz="{C[0]} {C[1]} 0"/><mass value="{M2}"/>
+    <inertia ixx="3e-3" ixy="0" ixz="0" iyy="2e-4" iyz="0" izz="3e-3"/></inertial></link>
+  <joint name="tip_joint" type="fixed"><parent link="arm"/><child link="tip"/><origin xyz="{E[0]} {E[1]} 0"/></joint>
+  <link name="tip"/>
+  <joint name="intermediate_joint" type="revolute"><parent link="carrier"/><child link="shaft"/>
+    <origin xyz="{DD} 0 0"/><axis xyz="0 0 1"/>{lim}</joint>
+  <link name="shaft"><inertial><origin xyz="0 0 0"/><mass value="{MD}"/>
+    <inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="{J}"/></inertial></link>
+</robot>
+"""
+
+
+def _planar_motion(theta1, direction):
+    t = np.asarray(theta1, dtype=float)
+    return D.CurveMotion(theta1=t, g=-t, g1=-np.ones_like(t), g2=np.zeros_like(t), h=2 * t + 0.3 * np.sin(t),
+                         h1=2 + 0.3 * np.cos(t), h2=-0.3 * np.sin(t), direction=direction)
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_planar_linkage_against_its_closed_form(direction):
+    """Arm kept level (theta2 = -theta1, it translates), shaft disc driven by h = 2 theta1 + 0.3 sin theta1:
+    T_in = g cos theta1 (m1 L/2 + (m2 + m_s) L + m_d d) + J w^2 (1 + h') h'';  tau3 = J w^2 h'';
+    tau2 = [sum_i c_i x m_i (a - g)]_z with a = -w^2 L (cos, sin) the arm's (common) acceleration."""
+    ms = 0.005
+    dm = D.dynamics_model(None, urdf=_planar_urdf(), options=D.DynamicsOptions(seedling_mass_g=1e3 * ms))
+    assert dm.has_train
+    th = np.linspace(0.0, 2 * math.pi, 37) * direction
+    cm = _planar_motion(th, direction)
+    tau1, taug = D.joint_torques(dm, cm)
+    w = 2 * math.pi * 90 / 60
+    tau = w * w * tau1 + taug
+    t_in = D.input_torque(dm, cm, tau)
+    h1, h2 = cm.h1, cm.h2
+    expect = G0 * np.cos(th) * (M1 * L / 2 + (M2 + ms) * L + MD * DD) + J * w * w * (1 + h1) * h2
+    np.testing.assert_allclose(t_in, expect, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(tau[:, dm.joints[2]], J * w * w * h2, rtol=1e-10, atol=1e-13)
+    a = -w * w * L * np.column_stack([np.cos(th), np.sin(th)])
+    rel = a - np.array([0.0, -G0])
+    t2 = sum(m * (c[0] * rel[:, 1] - c[1] * rel[:, 0]) for m, c in ((M2, C), (ms, E)))
+    np.testing.assert_allclose(tau[:, dm.joints[1]], t2, rtol=1e-10, atol=1e-12)
+
+
+# -- the seed-002 mechanism with its train ------------------------------------------------------------
+@pytest.fixture(scope="module")
+def seed002(seed002_result):
+    from synthesis.gears import build
+    from synthesis.motion import linear_law_curve
+
+    sm = seed002_result.mechanisms[0]
+    curve = linear_law_curve(sm.joint_angles)
+    design = build.gear_train_for(sm, curve, build.GearTrainOptions(cut_teeth=False))
+    return sm, curve, design
+
+
+@pytest.fixture(scope="module")
+def stage(seed002):
+    sm, curve, design = seed002
+    return D.design_dynamics(sm, curve, design, D.DynamicsOptions(samples=240))
+
+
+def test_rnea_obeys_lagrange_equations_by_finite_differences(seed002, rng):
+    """tau = d/dt(dT/dqdot) - dT/dq + dV/dq from Pinocchio's kinetic and potential energy alone (T is
+    quadratic in qdot, so dT/dqdot by central differences of step 1 is exact; d/dt along
+    q(t) = q0 + v0 t + a0 t^2/2 and d/dq by central differences), for one random configuration."""
+    import pinocchio as pin
+
+    sm, curve, design = seed002
+    dm = D.dynamics_model(sm, None, design, D.DynamicsOptions())
+    model = dm.model
+    data = model.createData()
+    assert model.nv == 3
+    q0, v0, a0 = rng.uniform(-3, 3, 3), rng.uniform(-8, 8, 3), rng.uniform(-60, 60, 3)
+
+    def T(q, v):
+        return pin.computeKineticEnergy(model, data, q, v)
+
+    def V(q):
+        return pin.computePotentialEnergy(model, data, q)
+
+    def p(q, v):  # dT/dqdot
+        return np.array([(T(q, v + e) - T(q, v - e)) / 2.0 for e in np.eye(3)])
+
+    ht, hq = 1e-4, 1e-6
+
+    def at(t):
+        return q0 + v0 * t + 0.5 * a0 * t * t, v0 + a0 * t
+
+    dpdt = (p(*at(ht)) - p(*at(-ht))) / (2 * ht)
+    dTdq = np.array([(T(q0 + hq * e, v0) - T(q0 - hq * e, v0)) / (2 * hq) for e in np.eye(3)])
+    dVdq = np.array([(V(q0 + hq * e) - V(q0 - hq * e)) / (2 * hq) for e in np.eye(3)])
+    lagrange = dpdt - dTdq + dVdq
+    tau = pin.rnea(model, data, q0, v0, a0)
+    np.testing.assert_allclose(lagrange, tau, rtol=1e-6, atol=1e-6 * np.max(np.abs(tau)))
+
+
+def test_input_power_is_the_rate_of_kinetic_plus_potential_energy(seed002, stage):
+    """P(t) = T_in theta1dot against dE/dt by central differences of Pinocchio's KE + PE, at 90 r/min,
+    one arm, at every sample away from the curve's knots (where d2E/dt2 jumps); and the stored
+    integral form, over each knot interval, to round-off."""
+    sm, curve, design = seed002
+    dm, cm = stage.model, stage.motion
+    w = 2 * math.pi * 90 / 60
+    s = cm.direction
+    p = s * w * stage.speed(90).input_torque_side_Nm
+    du = 1e-4
+    knots = np.asarray(curve.travel)
+    far = np.min(np.abs(stage.travel[:, None] - knots[None, :]), axis=1) > 20 * du
+    assert far.sum() > 200
+
+    def energy(u):
+        ke, pe = D.energies(dm, D.curve_motion(curve, s * u, design.train))
+        return w * w * ke + pe
+
+    u = stage.travel[far]
+    dEdt = (energy(u + du) - energy(u - du)) / (2 * du / w)
+    np.testing.assert_allclose(p[far], dEdt, rtol=0, atol=1e-6 * np.max(np.abs(p)))
+    assert stage.energy_balance_residual < 1e-9
+    assert stage.energy["intervals"] == len(knots) - 1
+
+
+def test_second_arm_is_the_first_half_a_turn_later(seed002, stage):
+    sm, curve, design = seed002
+    one = D.design_dynamics(sm, curve, design, D.DynamicsOptions(samples=240, arms=1, speeds_rpm=(90,)))
+    s90 = stage.speed(90)
+    np.testing.assert_allclose(one.speed(90).input_torque_Nm, s90.input_torque_side_Nm, rtol=1e-12)
+    shifted = D.curve_motion(curve, stage.theta1 + math.pi, design.train)
+    tau1, taug = D.joint_torques(stage.model, shifted)
+    w2 = s90.omega ** 2
+    second = D.input_torque(stage.model, shifted, w2 * tau1 + taug)
+    np.testing.assert_allclose(s90.input_torque_Nm, s90.input_torque_side_Nm + second, rtol=1e-9, atol=1e-12)
+
+
+def test_paw_acceleration_against_the_closed_form_kinematics(seed002, stage):
+    """Pinocchio's classical tip acceleration at points 1, 2, 4, 8 against second differences in time
+    of the mechanism's own forward kinematics (Mechanism.forward), at 110 r/min. The points are
+    knots of the curve, where the third derivative jumps and the second difference errs by O(h):
+    Richardson's extrapolation 2 D(h/2) - D(h) removes that term."""
+    sm, curve, _ = seed002
+    mech = sm.mechanism
+    w = 2 * math.pi * 110 / 60
+    s = curve.direction
+
+    def second_difference(t0, h):
+        th1 = s * w * np.array([t0 - h, t0, t0 + h])
+        pos = mech.forward(th1, curve(th1))[:, :3, 3] * 1e-3  # m
+        return (pos[2] - 2 * pos[1] + pos[0]) / (h * h)
+
+    h = 2e-4 / w
+    for pt in stage.points:
+        t0 = pt["theta1_deg"] * math.pi / 180 / (s * w)
+        fd = 2 * second_difference(t0, h / 2) - second_difference(t0, h)
+        got = np.asarray(pt["acceleration_1"]) * w * w
+        np.testing.assert_allclose(got, fd, rtol=0, atol=2e-5 * np.linalg.norm(fd))
+    row = stage.as_dict()["speeds"][-1]["paw_acceleration_m_s2"]
+    assert set(row) == {"point_1", "point_2", "point_4", "point_8"}
+
+
+def test_torques_scale_with_the_square_of_the_speed(seed002, stage):
+    """tau(n) = w^2 tau_1 + tau_g is RNEA at that speed (its rates and accelerations), checked directly."""
+    import pinocchio as pin
+
+    dm, cm = stage.model, stage.motion
+    k = 37
+    w = 2 * math.pi * 70 / 60
+    q = dm.q(cm.theta1[k:k + 1], cm.g[k:k + 1], cm.h[k:k + 1])[0]
+    s = cm.direction
+    v = np.zeros(3)
+    a = np.zeros(3)
+    v[list(dm.joints)] = s * w * np.array([1.0, cm.g1[k], cm.h1[k]])
+    a[list(dm.joints)] = w * w * np.array([0.0, cm.g2[k], cm.h2[k]])
+    direct = pin.rnea(dm.model, dm.model.createData(), q, v, a)
+    np.testing.assert_allclose(stage.speed(70).joint_torques_Nm[k], direct, rtol=1e-12, atol=1e-14)
+
+
+def test_the_stage_result_has_the_keys_of_design_md(stage):
+    doc = stage.as_dict()
+    assert [s["speed_rpm"] for s in doc["speeds"]] == [50.0, 70.0, 90.0, 110.0]
+    for s in doc["speeds"]:
+        assert set(s["peak_tooth_force_N"]) == {"stage1_planar", "stage2_nonconical"}
+        assert s["peak_input_torque_Nm"] > 0 and s["peak_input_power_W"] > 0
+        assert s["motor"]["motor"] is not None
+    assert doc["energy_balance_residual"] < 1e-9
+    names = [[c["name"] for c in g["checks"]] for g in doc["checks"]]
+    assert names == [["bending_safety_sun", "bending_safety_gear_I", "contact_safety_sun", "contact_safety_gear_I"],
+                     ["bending_safety_gear_II", "bending_safety_planet", "contact_safety_gear_II",
+                      "contact_safety_planet"]]
+    # the stresses grow with speed wherever they are finite: the worst safety factor is at the top speed
+    first, last = doc["speeds"][0]["min_contact_safety"], doc["speeds"][-1]["min_contact_safety"]
+    assert all(last[g] <= first[g] for g in first)
+    # gears of steel: the planar gears' masses are their extruded volumes times 7850 kg/m^3
+    g = {x["name"]: x for x in doc["gears"]}
+    assert math.isclose(g["sun"]["mass_kg"], g["sun"]["volume_mm3"] * 7850e-9, rel_tol=1e-12)
+    assert {x["body"] for x in doc["gears"]} == {"frame", "intermediate", "arm"}
+
+
+def test_mesh_torques_are_the_multipliers_of_the_two_meshes(stage):
+    """tau = S^T T_in + A^T lambda with the meshes' constraint rows A = [[-h', 0, 1], [0, 1, -G']]
+    (phi_I - h(theta1) = 0, theta2 - G(phi_I) = 0, G' = g'/h'), solved as a linear system at every
+    sample: the multipliers are gear I's and the planet's torques, the first unknown the input torque."""
+    s = stage.speed(110)
+    dm, cm = stage.model, stage.motion
+    i1, i2, i3 = dm.joints
+    for k in range(0, len(cm.theta1), 17):
+        Gp = cm.g1[k] / cm.h1[k]
+        M = np.zeros((3, 3))
+        M[[i1, i2, i3], 0] = [1.0, 0.0, 0.0]
+        M[[i1, i2, i3], 1] = [-cm.h1[k], 0.0, 1.0]
+        M[[i1, i2, i3], 2] = [0.0, 1.0, -Gp]
+        t_in, lam1, lam2 = np.linalg.solve(M, s.joint_torques_Nm[k])
+        assert math.isclose(t_in, s.input_torque_side_Nm[k], rel_tol=1e-9, abs_tol=1e-12)
+        assert math.isclose(1e3 * lam1, s.mesh_torque_Nmm["stage1_planar"][k], rel_tol=1e-9, abs_tol=1e-9)
+        assert math.isclose(1e3 * lam2, s.mesh_torque_Nmm["stage2_nonconical"][k], rel_tol=1e-9, abs_tol=1e-9)
+    st = s.stress["stage1_planar"]
+    ok = st.mesh_ok
+    assert np.all(st.force_n[ok] >= st.force_t[ok] * (1 - 1e-12))  # F_n = F_t / cos(alpha_w)
+
+
+# -- gear solids -------------------------------------------------------------------------------------------
+def test_extruded_disc_with_bore_against_its_closed_form(tmp_path):
+    """m = rho pi (R^2 - r^2) t, I_axis = m (R^2 + r^2)/2; and the same read back from an STL file."""
+    from shapely.geometry import Point
+
+    from synthesis.gears.export import extrude_polygon
+
+    R, r, t, rho = 30.0, 6.0, 10.0, 7850.0
+    disc = Point(0, 0).buffer(R, quad_segs=512).difference(Point(0, 0).buffer(r, quad_segs=512))
+    mesh = extrude_polygon(disc, t)
+    m, com, I = D.mass_properties(mesh, rho)
+    m_exact = rho * 1e-9 * math.pi * (R * R - r * r) * t
+    assert math.isclose(m, m_exact, rel_tol=2e-5)
+    assert math.isclose(I[2, 2], m_exact * (R * R + r * r) / 2, rel_tol=5e-5)
+    np.testing.assert_allclose(com, [0, 0, t / 2], atol=1e-9)
+    path = tmp_path / "disc.stl"
+    path.write_bytes(mesh.export(file_type="stl"))
+    m2, _, I2 = D.mass_properties_from_stl(path, rho)
+    assert math.isclose(m2, m, rel_tol=1e-6) and math.isclose(I2[2, 2], I[2, 2], rel_tol=1e-6)
+
+
+def test_bevel_solid_of_a_circular_cone_against_its_closed_form():
+    """V = (2 pi/3)(Ro^3 - Ri^3)(1 - cos d), I_axis = rho 2 pi (Ro^5 - Ri^5)/5 (2/3 - cos d + cos^3 d / 3)."""
+    Rs, b, d = 100.0, 12.0, math.radians(25.0)
+    psi = np.linspace(0, 2 * math.pi, 720, endpoint=False)
+    pts = Rs * np.column_stack([np.sin(d) * np.cos(psi), np.sin(d) * np.sin(psi), np.full_like(psi, math.cos(d))])
+    mesh = D.bevel_solid(pts, b, rings=40)
+    assert mesh.is_watertight
+    Ro, Ri = Rs + b / 2, Rs - b / 2
+    v = 2 * math.pi / 3 * (Ro ** 3 - Ri ** 3) * (1 - math.cos(d))
+    assert math.isclose(mesh.volume, v, rel_tol=2e-3)
+    m, _, I = D.mass_properties(mesh, 1000.0)
+    i_exact = 1e-6 * 2 * math.pi * (Ro ** 5 - Ri ** 5) / 5 * (2 / 3 - math.cos(d) + math.cos(d) ** 3 / 3)
+    assert math.isclose(I[2, 2], i_exact, rel_tol=5e-3)
+
+
+# -- drive sizing, options -------------------------------------------------------------------------------
+def test_motor_choice_reproduces_seed_001():
+    """Seed 001: T = 0.61 N m at 3000 r/min needs 0.19 kW; with its factor 2 it chose the 0.4 kW HG-KR43J."""
+    pick = D.motor_for(0.61, 3000.0)
+    assert pick["motor"] == "HG-KR43" and math.isclose(pick["required_power_kW"], 0.1916, rel_tol=1e-3)
+    small = D.motor_for(5.0, 90.0)  # 47.1 W, 94 W needed
+    assert small["motor"] == "HG-KR13" and math.isclose(small["reducer_ratio"], 3000 / 90)
+    assert D.motor_for(400.0, 90.0)["motor"] is None
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"speeds_rpm": (90, -5)}, "speeds_rpm"),
+    ({"samples": 721}, "even"),
+    ({"material": "bronze"}, "45_steel"),
+    ({"arms": 3}, "arms"),
+    ({"seedling_mass_g": -1.0}, "seedling_mass_g"),
+])
+def test_bad_options_name_the_value(kw, match):
+    with pytest.raises(InputError, match=match):
+        D.DynamicsOptions(**kw)
