@@ -273,13 +273,14 @@ def _place(mass, com_b, I_b, R, t):
     return float(mass), t + R @ com_b, R @ I_b @ R.T
 
 
-def gear_masses(design, density_kg_m3: float) -> tuple[GearMass, ...]:
+def gear_masses(design, density_kg_m3: float, *, toothed=None) -> tuple[GearMass, ...]:
     """Mass properties of the four gears of a :class:`~synthesis.gears.build.GearTrainDesign` at pose 1.
 
     Planar gears: the toothed outline when the teeth were cut (``design.toothed``), else the
     pitch curve, minus a bore of ``options.bore_radius``, extruded to ``options.planar_face_width``
     and centred on the planar plane (:func:`synthesis.gears.export.extrude_polygon`, the solids of
-    the STL files). Bevel gears: :func:`bevel_solid` with ``options.bevel_face_width``.
+    the STL files; ``toothed`` a :class:`~synthesis.gears.teeth.ToothedPair` cut elsewhere, e.g. by the
+    design pipeline). Bevel gears: :func:`bevel_solid` with ``options.bevel_face_width``.
     """
     from shapely.geometry import Point, Polygon
 
@@ -290,7 +291,7 @@ def gear_masses(design, density_kg_m3: float) -> tuple[GearMass, ...]:
     o = design.options
     t = float(o.planar_face_width)
     bore = float(getattr(o, "bore_radius", 0.0))
-    toothed = getattr(design, "toothed", None)
+    toothed = getattr(design, "toothed", None) if toothed is None else toothed
     out = []
     planar_specs = (("sun", "frame", pp.driver_points(2048), None if toothed is None else toothed.driver,
                      np.zeros(3), pl.B),
@@ -362,7 +363,8 @@ def _inertia_in_joint(pin, oMj, mass, com_mm, inertia_kgmm2):
 
 
 def dynamics_model(mechanism, plane_n: float | None = None, gear_design=None,
-                   options: DynamicsOptions = DynamicsOptions(), *, urdf: str | None = None) -> DynamicsModel:
+                   options: DynamicsOptions = DynamicsOptions(), *, urdf: str | None = None,
+                   toothed=None) -> DynamicsModel:
     """Build the model of :func:`design_dynamics` (module docstring, item 1).
 
     ``mechanism`` a :class:`synthesis.spatial2r.Mechanism` (or a SynthesizedMechanism);
@@ -401,7 +403,7 @@ def dynamics_model(mechanism, plane_n: float | None = None, gear_design=None,
                              "or a URDF that models the shaft, not both")
     if gear_design is not None:
         mat = material(options.material)
-        gears = gear_masses(gear_design, mat.density_kg_m3)
+        gears = gear_masses(gear_design, mat.density_kg_m3, toothed=toothed)
         pl = gear_design.train.placement
         oM_world = pin.SE3(np.eye(3), np.asarray(pl.intermediate_point) * _MM)
         placement = data.oMi[jc].inverse() * oM_world
@@ -674,12 +676,14 @@ class DynamicsResult:
                    "peak_input_torque_theta1_deg": math.degrees(float(self.theta1[np.argmax(np.abs(
                        s.input_torque_Nm))])),
                    "rms_input_torque_Nm": float(np.sqrt(np.mean(s.input_torque_Nm ** 2))),
-                   "peak_tooth_force_N": {k: float(np.max(v.force_n)) for k, v in st.items()},
-                   "peak_transmitted_force_N": {k: float(np.max(v.force_t)) for k, v in st.items()},
+                   "peak_tooth_force_N": {k: _finite_max(v.force_n) for k, v in st.items()},
+                   "peak_transmitted_force_N": {k: _finite_max(v.force_t) for k, v in st.items()},
                    "peak_mesh_torque_Nm": {k: float(np.max(np.abs(v))) * 1e-3 for k, v in s.mesh_torque_Nmm.items()},
-                   "peak_root_stress_MPa": {g: float(np.max(v.sigma_F[k])) for v in st.values()
+                   "peak_root_stress_MPa": {g: _finite_max(v.sigma_F[k]) for v in st.values()
                                             for k, g in enumerate(v.gears)},
-                   "peak_contact_stress_MPa": {k: float(np.max(v.sigma_H)) for k, v in st.items()},
+                   "peak_contact_stress_MPa": {k: _finite_max(v.sigma_H) for k, v in st.items()},
+                   "no_working_tooth_fraction": {g: float(np.mean(~(v.tooth_ok[k] & v.mesh_ok))) for v in st.values()
+                                                 for k, g in enumerate(v.gears)},
                    "min_bending_safety": {g: float(np.min(v.S_F[k])) for v in st.values()
                                           for k, g in enumerate(v.gears)},
                    "min_contact_safety": {g: float(np.min(v.S_H[k])) for v in st.values()
@@ -719,6 +723,13 @@ class DynamicsResult:
         from .viz.dynamics_figures import dynamics_figures
 
         return dynamics_figures(self)
+
+
+def _finite_max(a) -> float | None:
+    """The largest finite value (peaks are reported where the teeth work; the rest is counted apart)."""
+    a = np.asarray(a, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(a.max()) if a.size else None
 
 
 def _interp_periodic(angle_grid: np.ndarray, values: np.ndarray, x) -> np.ndarray:
@@ -830,14 +841,17 @@ def _strength_checks(speeds, theta1, mat) -> tuple:
     return tuple(groups)
 
 
-def design_dynamics(mechanism, curve, gear_design=None, options: DynamicsOptions = DynamicsOptions()) -> DynamicsResult:
+def design_dynamics(mechanism, curve, gear_design=None, options: DynamicsOptions = DynamicsOptions(), *,
+                    plane_n: float | None = None) -> DynamicsResult:
     """The whole dynamics stage (module docstring): model, RNEA at every speed, mesh torques,
     tooth loads and stresses, strength checks, energy balance, paw accelerations, motor.
 
     ``mechanism`` a spatial2r Mechanism (or SynthesizedMechanism); ``curve`` the displacement
     curve theta2(theta1) (:class:`synthesis.motion.DisplacementCurve`); ``gear_design`` the
     :class:`~synthesis.gears.build.GearTrainDesign` (or an object with ``.design`` holding one,
-    such as the design pipeline's gear stage), or None (no train: input torque only).
+    such as the design pipeline's gear stage), or None (no train: input torque only);
+    ``plane_n`` (mm from B along F) where the arm is rooted: default the gear design's, else the
+    plane through the tip at pose 1.
     """
     from .gears.strength import material
 
@@ -855,7 +869,7 @@ def design_dynamics(mechanism, curve, gear_design=None, options: DynamicsOptions
     o = options
     mat = material(o.material)
     timings = {}
-    dm = dynamics_model(mechanism, None, design, o)
+    dm = dynamics_model(mechanism, plane_n, design, o, toothed=getattr(gear_design, "toothed", None))
     timings["model_s"] = time.perf_counter() - t0
     train = None if design is None else design.train
     s = int(getattr(curve, "direction", 1))

@@ -306,3 +306,49 @@ def test_motor_choice_reproduces_seed_001():
 def test_bad_options_name_the_value(kw, match):
     with pytest.raises(InputError, match=match):
         D.DynamicsOptions(**kw)
+
+
+def test_figures_plot_the_result(stage):
+    figs = stage.figures()
+    assert set(figs) == {"dynamics_input_torque", "dynamics_tooth_force", "dynamics_stress",
+                         "dynamics_paw_acceleration"}
+    line = figs["dynamics_input_torque"].axes[0].lines[0]
+    np.testing.assert_allclose(line.get_ydata(), stage.speeds[0].input_torque_Nm)
+    np.testing.assert_allclose(line.get_xdata(), np.degrees(stage.travel))
+
+
+# -- the [dynamics] section of a design file ----------------------------------------------------------------
+def _bundled_with(tmp_path, old: str, new: str):
+    from importlib.resources import files
+
+    text = (files("synthesis") / "data" / "wpst.toml").read_text(encoding="utf-8")
+    assert old in text
+    p = tmp_path / "d.toml"
+    p.write_text(text.replace(old, new), encoding="utf-8")
+    return p
+
+
+def test_design_file_section_gives_the_options(tmp_path):
+    from synthesis.design import load_design
+
+    spec = load_design(_bundled_with(tmp_path, 'material = "45_steel"', 'material = "POM"\narms = 1'))
+    o = spec.dynamics_options()
+    assert o.material == "POM" and o.arms == 1 and o.speeds_rpm == (50.0, 70.0, 90.0, 110.0)
+    assert load_design().dynamics_options().material == "45_steel"
+
+
+@pytest.mark.parametrize("old, new, needles", [
+    ("speeds_rpm = [50.0, 70.0, 90.0, 110.0]", "speeds_rpm = [90.0, -5.0]", ["dynamics.speeds_rpm", "> 0"]),
+    ("speeds_rpm = [50.0, 70.0, 90.0, 110.0]", 'speeds_rpm = "fast"', ["dynamics.speeds_rpm", "list of numbers"]),
+    ('material = "45_steel"', 'material = "45steel"', ["dynamics.material", "did you mean '45_steel'"]),
+    ("seedling_mass_g = 5.0", "seedling_mass_g = 5.0\nsamples = 721", ["dynamics.samples", "even"]),
+    ("seedling_mass_g = 5.0", "seedling_mass_g = 5.0\nspeed = 90", ["unknown key 'dynamics.speed'"]),
+])
+def test_bad_dynamics_keys_are_one_line_errors(tmp_path, old, new, needles):
+    from synthesis.design import load_design
+    from synthesis.errors import DesignError
+
+    with pytest.raises(DesignError) as err:
+        load_design(_bundled_with(tmp_path, old, new))
+    msg = str(err.value)
+    assert "\n" not in msg and all(n in msg for n in needles), msg

@@ -54,6 +54,7 @@ class DesignResult:
     notes: tuple
     timings: dict = field(default_factory=dict)
     elapsed_s: float = 0.0
+    dynamics: object = None  # synthesis.dynamics.DynamicsResult (issue 13), or None
 
     @property
     def mechanism(self):
@@ -108,8 +109,9 @@ class DesignResult:
                 "starts": self.tuning.starts, "evaluations": self.tuning.evaluations,
                 "elapsed_s": self.tuning.elapsed_s, "message": self.tuning.message,
                 "roughness_before": self.tuning.before.roughness, "roughness_after": self.tuning.after.roughness},
-            "gears": [] if self.gears is None else self.gears.rows(),
+            "gears": _with_strength_checks([] if self.gears is None else self.gears.rows(), self.dynamics),
             "gear_train": None if self.gears is None else self.gears.parameters(),
+            "dynamics": None if self.dynamics is None else self.dynamics.as_dict(),
             "reproduction": list(self.reproduction),
             "design": self.spec.as_dict(),
             "files": [str(Path(f).name) for f in self.files],
@@ -118,6 +120,14 @@ class DesignResult:
             "elapsed_s": self.elapsed_s,
         }
         return _jsonable(doc)
+
+
+def _with_strength_checks(rows: list[dict], dynamics) -> list[dict]:
+    """The gear groups with the dynamics stage's strength checks joined to the pair they belong to (DESIGN.md)."""
+    if dynamics is None:
+        return rows
+    extra = {g.gear: g.rows() for g in dynamics.checks}
+    return [dict(g, checks=list(g["checks"]) + extra.get(g["name"], [])) for g in rows]
 
 
 def _jsonable(x):

@@ -207,6 +207,12 @@ def summary_lines(result, out_dir=None) -> list[str]:
         ng = sum(len(g.checks) for g in r.gears.checks)
         okg = sum(1 for g in r.gears.checks for c in g.checks if c.passed)
         lines.append(f"gear checks: {okg}/{ng} pass")
+    dyn = getattr(r, "dynamics", None)
+    if dyn is not None and dyn.speeds:
+        top = max(dyn.speeds, key=lambda x: x.speed_rpm)
+        lines.append(f"dynamics: at {top.speed_rpm:g} r/min peak input torque {top.peak_input_torque_Nm:.3f} N m, "
+                     f"peak input power {top.peak_input_power_W:.2f} W; energy balance residual "
+                     f"{dyn.energy_balance_residual:.1e}")
     if r.reproduction:
         yes = sum(1 for x in r.reproduction if x["reproduced"] is True)
         no = sum(1 for x in r.reproduction if x["reproduced"] is False)

@@ -7,7 +7,7 @@ lists every key with its type and default). ``kind`` picks the pipeline:
 
 Sections of a ``spatial_2r`` file: the top level (``kind``, ``name``, ``description``,
 ``compare_with``, ``units`` and inline ``[[poses]]`` or ``poses_file``), ``[synthesis]``,
-``[motion]``, ``[scene]``, ``[requirements]``, ``[tuning]``, ``[gears]``, ``[output]``.
+``[motion]``, ``[scene]``, ``[requirements]``, ``[tuning]``, ``[gears]``, ``[dynamics]``, ``[output]``.
 With no file the bundled example ``synthesis/data/wpst.toml`` (seed 002) is used.
 
 Bad input is a :class:`~synthesis.errors.DesignError` with one line naming the key and
@@ -71,6 +71,13 @@ def _range_pair(v):
 def _unit_interval(v):
     return None if 0.0 <= v <= 1.0 else "must be in [0, 1]"
 
+
+def _material_names() -> tuple[str, ...]:
+    with (files("synthesis") / "data" / "gear_materials.toml").open("rb") as fh:
+        return tuple(tomllib.load(fh)["materials"])
+
+
+_GEAR_MATERIALS = _material_names()
 
 REQUIREMENT_NAMES = ("arm_clearance", "clamping_angle", "clamping_lateral_displacement", "extracting_length",
                      "box_clearance", "pushing_angle", "pushing_lateral_angle", "lateral_offset",
@@ -160,6 +167,19 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "max_pressure_deviation_deg": Key("float", 30.0, "largest swing of the working pressure angle (check)",
                                           _pos),
     },
+    "dynamics": {  # synthesis.dynamics (issue 13); docs/dynamics.md
+        "enabled": Key("bool", True, "inverse dynamics at operating speed: input torque, tooth loads, gear stresses"),
+        "speeds_rpm": Key("float_list", [50.0, 70.0, 90.0, 110.0], "carrier speeds (r/min; seed 002 ran 50 and 90)",
+                          lambda v: None if v and all(x > 0 for x in v) else "must be one or more speeds > 0"),
+        "samples": Key("int", 720, "samples per carrier turn (even)",
+                       lambda v: None if v >= 8 and v % 2 == 0 else "must be an even whole number >= 8"),
+        "material": Key(_GEAR_MATERIALS, "45_steel", "gear material (synthesis/data/gear_materials.toml)"),
+        "seedling_mass_g": Key("float", 5.0, "seedling (pot and soil) as a point mass at the paw tip", _nonneg),
+        "link_density_kg_m3": Key("float", 2700.0, "density of the URDF's links (aluminium)", _pos),
+        "arms": Key("int", 2, "arms on the carrier: 2 (the symmetric train) or 1",
+                    lambda v: None if v in (1, 2) else "must be 1 or 2"),
+        "motor_service_factor": Key("float", 2.0, "rated motor power over peak input power (seed 001 took 2)", _pos),
+    },
     "output": {
         "figures": Key("str_list", ["png", "svg"], "figure formats (png, svg, pdf); the report embeds the PNGs"),
         "scene": Key("bool", True, "write scene.html (static meshcat, animated)"),
@@ -242,6 +262,10 @@ def _check_value(where: str, name: str, key: Key, v):
             raise bad(f"must be a list of two {'numbers' if k == 'float2' else 'integers'}, e.g. {name} = "
                       f"{key.default}")
         out = [float(x) if k == "float2" else int(x) for x in v]
+    elif k == "float_list":
+        if not isinstance(v, list) or not all(_is_num(x) and math.isfinite(float(x)) for x in v):
+            raise bad(f"must be a list of numbers, e.g. {name} = {json.dumps(key.default)}")
+        out = [float(x) for x in v]
     elif k == "str_list":
         if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
             raise bad(f"must be a list of strings, e.g. {name} = {json.dumps(key.default or ['...'])}")
@@ -313,6 +337,7 @@ class DesignSpec:
     tuning: dict
     gears: dict
     output: dict
+    dynamics: dict = None  # type: ignore[assignment]
 
     def criteria(self):
         """The :class:`synthesis.motion.Criteria` of ``[requirements]``."""
@@ -338,6 +363,16 @@ class DesignSpec:
                              margin_slack=t["margin_slack"], maxiter=t["maxiter"],
                              second_arm=self.motion["second_arm"], root_distance=plane_n)
 
+    def dynamics_options(self, scene=None):
+        """The :class:`synthesis.dynamics.DynamicsOptions` of ``[dynamics]`` (the scene's vertical and points)."""
+        from ..dynamics import DynamicsOptions
+
+        d = self.dynamics
+        kw = {} if scene is None else {"vertical": tuple(scene.vertical), "points": tuple(scene.points)}
+        return DynamicsOptions(speeds_rpm=tuple(d["speeds_rpm"]), samples=d["samples"], material=d["material"],
+                               seedling_mass_g=d["seedling_mass_g"], link_density_kg_m3=d["link_density_kg_m3"],
+                               arms=d["arms"], motor_service_factor=d["motor_service_factor"], **kw)
+
     def as_dict(self) -> dict:
         """The resolved design (defaults filled in), JSON-ready; poses as 4x4 lists (mm)."""
         return {"kind": self.kind, "name": self.name, "description": self.description,
@@ -345,7 +380,7 @@ class DesignSpec:
                 "poses": [{"name": p.name, "matrix": p.matrix.tolist()} for p in self.poses],
                 "synthesis": dict(self.synthesis), "motion": dict(self.motion), "scene": dict(self.scene),
                 "requirements": dict(self.requirements), "tuning": dict(self.tuning), "gears": dict(self.gears),
-                "output": dict(self.output)}
+                "dynamics": dict(self.dynamics or {}), "output": dict(self.output)}
 
 
 def _read_mapping(source) -> tuple[dict, str, Path]:
@@ -439,7 +474,7 @@ def load_design(source=None) -> DesignSpec:
                       compare_with=t["compare_with"], poses=tuple(ps.poses), poses_source=poses_source,
                       synthesis=vals["synthesis"], motion=vals["motion"], scene=vals["scene"],
                       requirements=vals["requirements"], tuning=vals["tuning"], gears=vals["gears"],
-                      output=vals["output"])
+                      output=vals["output"], dynamics=vals["dynamics"])
 
 
 def _paper_pose_matrices() -> list[np.ndarray]:

@@ -211,8 +211,9 @@ def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> 
             _refuse_unreachable(table, spec, only=None, why="failing with the linear-law curve",
                                 extra="set tuning.enabled = true")
     stage = None
-    with prog.step("gear train: ratio split, pitch curves, teeth, checks" if spec.gears["enabled"] else
-                   "gear train (off)"):
+    dyn = None
+    with prog.step(("gear train: ratio split, pitch curves, teeth, checks" if spec.gears["enabled"] else
+                    "gear train (off)") + ("; dynamics and strength" if spec.dynamics["enabled"] else "")):
         if spec.gears["enabled"]:
             try:
                 stage, gnotes = _gear_stage(sm, curve, spec, d, prog)
@@ -220,6 +221,14 @@ def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> 
                 raise DesignError(f"gears: {exc}; change the [gears] options (split, apex_offset_mm, "
                                   "gear_top_mm, module_min_mm)") from None
             notes += gnotes
+        if spec.dynamics["enabled"]:  # synthesis.dynamics (issue 13)
+            from ..dynamics import design_dynamics
+
+            try:
+                with prog.ticking("inverse dynamics (Pinocchio RNEA), tooth loads, stresses"):
+                    dyn = design_dynamics(m, curve, stage, spec.dynamics_options(scene), plane_n=d)
+            except InputError as exc:
+                raise DesignError(f"dynamics: {exc}; change the [dynamics] options") from None
     files: list[Path] = []
     fig_files: dict[str, list[str]] = {}
     with prog.step("figures (matplotlib)"):
@@ -231,6 +240,8 @@ def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> 
             trajs, before = traj, None
         figs = design_figures(trajs, curve, before=before, scene=scene, split=stage.split if stage else None,
                               train=stage.train if stage else None)
+        if dyn is not None:
+            figs.update(dyn.figures())
         if stage is not None:
             from ..viz import gear_figures as gf
 
@@ -271,7 +282,7 @@ def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> 
                               files=tuple(out / Path(f).name for f in files) + (out / "result.json",
                                                                                 out / "report.html"),
                               notes=tuple(notes),
-                              timings=dict(prog.timings), elapsed_s=time.perf_counter() - t_start)
+                              timings=dict(prog.timings), elapsed_s=time.perf_counter() - t_start, dynamics=dyn)
         doc = result.as_dict()
         _write_text(tmp / "result.json", json.dumps(doc, indent=2) + "\n")
         from ..viz.report import report_html

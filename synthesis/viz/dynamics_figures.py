@@ -12,25 +12,14 @@
 Abscissa: the angle the carrier has turned from pose 1, ``u = s theta1`` in degrees (as the
 other figures of :mod:`synthesis.viz.figures`). Where a stress is infinite (no working tooth
 pair, see :class:`synthesis.gears.strength.PairStress`) the curve has a gap and a grey band
-marks the stretch. Every function returns a ``matplotlib.figure.Figure`` on the Agg canvas.
+marks the stretch. Every function returns a ``matplotlib.figure.Figure`` on the Agg canvas; the
+captions are in :data:`synthesis.viz.report.FIGURE_CAPTIONS`.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .figures import _figure
-
-#: Captions of the dynamics figures for the report (merged into synthesis.viz.report's).
-DYNAMICS_CAPTIONS = {
-    "dynamics_input_torque": "Carrier input torque (both arms solid, one arm dashed) and input power over one "
-                             "carrier turn at each speed (Pinocchio RNEA through the gear train by virtual work).",
-    "dynamics_tooth_force": "Normal tooth force of each gear pair over the turn at each speed (one arm's train).",
-    "dynamics_stress": "Root stress (ISO 6336-3 method B, simplified) and contact stress (Hertz at the pitch "
-                       "point) of each gear over the turn; dotted: the allowable stress limit / S_min; grey: no "
-                       "working tooth pair there.",
-    "dynamics_paw_acceleration": "Acceleration of the paw tip over the turn at each speed, points 1, 2, 4 and 8 marked.",
-}
-
 
 def _colours(n: int):
     from matplotlib import colormaps
@@ -234,5 +223,5 @@ def report_section(dyn: dict) -> str:
     return "\n".join(parts)
 
 
-__all__ = ["DYNAMICS_CAPTIONS", "plot_input_torque", "plot_tooth_force", "plot_stress", "plot_paw_acceleration",
+__all__ = ["plot_input_torque", "plot_tooth_force", "plot_stress", "plot_paw_acceleration",
            "dynamics_figures", "report_section"]

@@ -23,6 +23,14 @@ FIGURE_CAPTIONS = {
     "gear_nonconical_3d": "The non-conical pair on its pitch sphere (apex at the origin).",
     "gear_box": "The gear box (planet carrier) around both trains and the arm's swept axis: plan and elevation.",
     "gear_train_vs_curve": "theta2(theta1) composed from the four pitch curves alone against the displacement curve.",
+    "dynamics_input_torque": "Carrier input torque (both arms solid, one arm dashed) and input power over one "
+                             "carrier turn at each speed (Pinocchio RNEA through the gear train by virtual work).",
+    "dynamics_tooth_force": "Normal tooth force of each gear pair over the turn at each speed (one arm's train).",
+    "dynamics_stress": "Root stress (ISO 6336-3 method B, simplified) and contact stress (Hertz at the pitch "
+                       "point) of each gear over the turn; dotted: the allowable stress limit / S_min; grey: no "
+                       "working tooth pair there.",
+    "dynamics_paw_acceleration": "Acceleration of the paw tip over the turn at each speed, points 1, 2, 4 and 8 "
+                                 "marked.",
 }
 
 _CSS = """
@@ -187,6 +195,13 @@ def report_html(doc: dict, fig_files: dict[str, list[str]]) -> str:
                                  for c in g["checks"]]))
     else:
         parts.append("<p>No gear train designed ([gears] enabled = false).</p>")
+
+    dyn = doc.get("dynamics")
+    if dyn:
+        from .dynamics_figures import report_section
+
+        parts.append("<h2>5b. Dynamics and strength at operating speed</h2>")
+        parts.append(report_section(dyn))
 
     parts.append("<h2>6. What reproduced from the paper and what did not</h2>")
     if repro:
