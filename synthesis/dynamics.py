@@ -631,7 +631,8 @@ class DynamicsResult:
     ``speeds`` a :class:`SpeedResult` per speed; ``checks`` the strength
     :class:`~synthesis.gears.checks.GearChecks` (``stage1_planar``, ``stage2_nonconical``) to join
     the gear checks; ``energy`` the energy-balance table; ``points`` the paw's acceleration at
-    trajectory points; ``model`` the :class:`DynamicsModel`; ``elapsed_s``.
+    trajectory points; ``model`` the :class:`DynamicsModel`; ``modules`` what bending asks of each pair's
+    module at the top speed (:func:`modules_for_bending`); ``elapsed_s``.
     """
 
     options: DynamicsOptions
@@ -646,6 +647,7 @@ class DynamicsResult:
     material: object
     elapsed_s: float
     timings: dict = field(default_factory=dict)
+    modules: dict = field(default_factory=dict)
 
     def speed(self, rpm: float) -> SpeedResult:
         for s in self.speeds:
@@ -705,6 +707,7 @@ class DynamicsResult:
                 for s in self.speeds},
             "points": [{"point": p["point"], "node": p["node"], "theta1_deg": p["theta1_deg"],
                         "acceleration_at_1_rad_s_m_s2": list(map(float, p["acceleration_1"]))} for p in self.points],
+            "modules": dict(self.modules),
             "gears": [g.as_dict() for g in self.model.gears],
             "seedling_mass_kg": self.model.seedling_mass_kg,
             "material": self.material.as_dict(),
@@ -744,9 +747,12 @@ def _profile_shift(design, stage: str) -> tuple[float, float]:
     return (0.0, 0.0) if x is None else (float(x[0]), float(x[1]))
 
 
-def _pair_stresses(design, cm: CurveMotion, omega: float, T_I_Nmm, T_P_Nmm, mat, root_radius):
-    """Stage 1 and stage 2 stresses along the samples (strength functions of :mod:`synthesis.gears.strength`)."""
+def _pair_stresses(design, cm: CurveMotion, omega: float, T_I_Nmm, T_P_Nmm, mat, root_radius, modules=None):
+    """Stage 1 and stage 2 stresses along the samples (strength functions of :mod:`synthesis.gears.strength`);
+    ``modules`` (planar, bevel) in place of the design's, for :func:`modules_for_bending`."""
     from .gears.strength import bevel_pair_stress, pair_stress
+
+    m_planar, m_bevel = (design.planar_module, design.bevel_module) if modules is None else modules
 
     tr = design.train
     o = design.options
@@ -764,7 +770,7 @@ def _pair_stresses(design, cm: CurveMotion, omega: float, T_I_Nmm, T_P_Nmm, mat,
     kw = dict(pressure_angle_deg=o.pressure_angle_deg, addendum=o.addendum, dedendum=o.dedendum,
               root_radius=root_radius, materials=(mat, mat))
     s1 = pair_stress(T_I_Nmm, ratio=r2 / r1, r_driven=r2, rho_driver=rho_d, rho_driven=rho_v,
-                     module=design.planar_module, face_width=o.planar_face_width,
+                     module=m_planar, face_width=o.planar_face_width,
                      tangent_deviation=np.arctan2(dr1, r1), profile_shift=_profile_shift(design, "planar"),
                      pitch_velocity_m_s=np.abs(cm.h1 * omega) * r2 * 1e-3, gears=("sun", "gear_I"), **kw)
     # stage 2: gear II (driver, angle phi_I) -> planet (driven, angle -theta2)
@@ -780,11 +786,30 @@ def _pair_stresses(design, cm: CurveMotion, omega: float, T_I_Nmm, T_P_Nmm, mat,
         rho_ed, rho_ev = 1.0 / kg_d, 1.0 / kg_v
     b2 = o.bevel_face_width
     s2 = bevel_pair_stress(T_P_Nmm, ratio=np.sin(d2) / np.sin(d1), sphere_radius=R, cone_driven=d2,
-                           rho_eq_driver=rho_ed, rho_eq_driven=rho_ev, module=design.bevel_module, face_width=b2,
+                           rho_eq_driver=rho_ed, rho_eq_driven=rho_ev, module=m_bevel, face_width=b2,
                            tangent_deviation=np.arctan2(dd1, np.sin(d1)), profile_shift=_profile_shift(design, "bevel"),
                            pitch_velocity_m_s=np.abs(cm.g1 * omega) * (R - 0.5 * b2) * np.sin(d2) * 1e-3,
                            gears=("gear_II", "planet"), **kw)
     return {"stage1_planar": s1, "stage2_nonconical": s2}
+
+
+def modules_for_bending(design, cm: CurveMotion, speed: SpeedResult, mat, root_radius: float = 0.38,
+                        grid=np.concatenate([np.round(np.arange(0.05, 1.0, 0.01), 2),
+                                             np.round(np.arange(1.0, 8.0001, 0.05), 2)])) -> dict:
+    """The smallest module of ``grid`` (mm) at which every working tooth of each pair meets S_Fmin in bending
+    at ``speed`` — the pitch curves and loads unchanged (they do not depend on the module), the equivalent
+    tooth count ``2 rho / m`` and so Y_Fa Y_Sa following the module. What strength asks of the module, to set
+    beside the rule of thumb (seed 000: m >= 2.5 mm). None where no module of the grid suffices."""
+    T_I, T_P = speed.mesh_torque_Nmm["stage1_planar"], speed.mesh_torque_Nmm["stage2_nonconical"]
+    need: dict = {"stage1_planar": None, "stage2_nonconical": None}
+    for m in grid:
+        st = _pair_stresses(design, cm, speed.omega, T_I, -T_P, mat, root_radius, modules=(float(m), float(m)))
+        for key, v in st.items():
+            if need[key] is None and all(np.all(v.S_F[k][v.tooth_ok[k] & v.mesh_ok] >= mat.S_F_min) for k in (0, 1)):
+                need[key] = float(m)
+        if all(x is not None for x in need.values()):
+            break
+    return need
 
 
 def _strength_checks(speeds, theta1, mat) -> tuple:
@@ -918,9 +943,16 @@ def design_dynamics(mechanism, curve, gear_design=None, options: DynamicsOptions
         points.append({"point": int(point), "node": int(node), "theta1_deg": math.degrees(float(nodes[node - 1])),
                        "acceleration_1": tip_accelerations(dm, cp)[0]})
     checks = _strength_checks(speeds, theta1, mat) if dm.has_train else ()
+    module_need = {}
+    if dm.has_train:
+        top = max(speeds, key=lambda x: x.speed_rpm)
+        module_need = {"speed_rpm": top.speed_rpm,
+                       "module_mm": {"stage1_planar": float(design.planar_module),
+                                     "stage2_nonconical": float(design.bevel_module)},
+                       "module_for_bending_mm": modules_for_bending(design, cm, top, mat, o.root_radius)}
     return DynamicsResult(options=o, theta1=theta1, travel=travel, motion=cm, speeds=tuple(speeds), checks=checks,
                           energy=eb, points=points, model=dm, material=mat, elapsed_s=time.perf_counter() - t0,
-                          timings=timings)
+                          timings=timings, modules=module_need)
 
 
 __all__ = [
@@ -944,6 +976,7 @@ __all__ = [
     "tip_accelerations",
     "energy_balance",
     "motor_for",
+    "modules_for_bending",
     "SpeedResult",
     "DynamicsResult",
     "design_dynamics",

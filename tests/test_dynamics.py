@@ -352,3 +352,22 @@ def test_bad_dynamics_keys_are_one_line_errors(tmp_path, old, new, needles):
         load_design(_bundled_with(tmp_path, old, new))
     msg = str(err.value)
     assert "\n" not in msg and all(n in msg for n in needles), msg
+
+
+def test_module_for_bending_is_the_smallest_that_passes(seed002, stage):
+    """At the reported module every working tooth meets S_Fmin at the top speed; one grid step below, some
+    tooth does not (the loads and pitch curves do not depend on the module)."""
+    _, _, design = seed002
+    top = stage.speeds[-1]
+    mat = stage.material
+    need = stage.modules["module_for_bending_mm"]
+    assert stage.modules["speed_rpm"] == 110.0
+    for key, m in need.items():
+        assert m is not None and m < stage.modules["module_mm"][key]
+
+        def passes(mod):
+            st = D._pair_stresses(design, stage.motion, top.omega, top.mesh_torque_Nmm["stage1_planar"],
+                                  -top.mesh_torque_Nmm["stage2_nonconical"], mat, 0.38, modules=(mod, mod))[key]
+            return all(np.all(st.S_F[k][st.tooth_ok[k] & st.mesh_ok] >= mat.S_F_min) for k in (0, 1))
+
+        assert passes(m) and not passes(round(m - 0.01, 2))

@@ -196,6 +196,13 @@ def report_section(dyn: dict) -> str:
         parts.append("<p>Smallest safety factors over the turn, bending / contact (0: no working tooth pair "
                      "somewhere in the turn, see the notes below):</p>")
         parts.append(_table(["gear"] + [f"{_n(s['speed_rpm'], 0)} r/min" for s in speeds], rows))
+    mods = dyn.get("modules") or {}
+    if mods.get("module_for_bending_mm"):
+        need = mods["module_for_bending_mm"]
+        parts.append("<p>What bending asks of the module at " + _n(mods["speed_rpm"], 0) + " r/min (S_F >= "
+                     + _n(mat["S_F_min"], 2) + " at every working tooth, the pitch curves unchanged): "
+                     + "; ".join(f"{_e(k)}: {_n(need[k], 2)} mm (the design has {_n(mods['module_mm'][k], 3)} mm)"
+                                 for k in need) + ".</p>")
     pts = dyn.get("points", [])
     if pts and speeds:
         parts.append("<p>Paw tip acceleration at the trajectory points (m/s^2):</p>")
