@@ -680,7 +680,9 @@ class DynamicsResult:
                    "rms_input_torque_Nm": float(np.sqrt(np.mean(s.input_torque_Nm ** 2))),
                    "peak_tooth_force_N": {k: _finite_max(v.force_n) for k, v in st.items()},
                    "peak_transmitted_force_N": {k: _finite_max(v.force_t) for k, v in st.items()},
-                   "peak_mesh_torque_Nm": {k: float(np.max(np.abs(v))) * 1e-3 for k, v in s.mesh_torque_Nmm.items()},
+                   "peak_gear_torque_Nm": {g: float(np.max(np.abs(t))) * 1e-3 for v, T in
+                                           ((st[k], s.mesh_torque_Nmm[k]) for k in st)
+                                           for g, t in zip(v.gears, (v.torque_driver, T))},
                    "peak_root_stress_MPa": {g: _finite_max(v.sigma_F[k]) for v in st.values()
                                             for k, g in enumerate(v.gears)},
                    "peak_contact_stress_MPa": {k: _finite_max(v.sigma_H) for k, v in st.items()},
@@ -817,6 +819,7 @@ def _strength_checks(speeds, theta1, mat) -> tuple:
     every speed; where the geometry is no working tooth pair the factor is 0 and the note says
     over how much of the cycle, and what the factor is where the teeth do work."""
     from .gears.checks import Check, GearChecks
+    from .gears.strength import RACK_TEETH
 
     groups = []
     for stage in ("stage1_planar", "stage2_nonconical"):
@@ -839,8 +842,10 @@ def _strength_checks(speeds, theta1, mat) -> tuple:
                 if where is not None:
                     rpm, deg, st, j = where
                     if kind == "bending":
+                        z = st.teeth_eq[k][j]
+                        zs = "a rack (straight or concave there)" if z >= RACK_TEETH else f"{z:.3g}"
                         parts.append(f"min {worst:.3g} at {rpm:g} r/min, theta1 = {deg:.1f} deg: sigma_F = "
-                                     f"{st.sigma_F[k][j]:.3g} MPa (z_eq = {st.teeth_eq[k][j]:.3g}, Y_Fa Y_Sa = "
+                                     f"{st.sigma_F[k][j]:.3g} MPa (z_eq = {zs}, Y_Fa Y_Sa = "
                                      f"{st.Y_Fa[k][j] * st.Y_Sa[k][j]:.3g}) against {mat.sigma_F_limit_MPa:g} MPa "
                                      f"({mat.name}); ISO 6336-3 method B, simplified")
                     else:

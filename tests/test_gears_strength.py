@@ -109,6 +109,7 @@ def test_working_pressure_angle_from_the_force_vector(torque):
     moment_driven = -(rel2[0] * f[1] - rel2[1] * f[0])  # about -z
     assert moment_driven == pytest.approx(torque, rel=1e-12)
     assert r1 * f[1] == pytest.approx(torque * r1 / r2, rel=1e-12)  # the driver's torque, T / i
+    assert float(st.torque_driver) == pytest.approx(r1 * f[1], rel=1e-12)
     assert float(st.alpha_w) == pytest.approx(a0 - math.copysign(1.0, torque) * math.atan2(dr1, r1), rel=1e-12)
 
 

@@ -303,8 +303,8 @@ def equivalent_teeth(radius_of_curvature, module) -> np.ndarray:
 class PairStress:
     """Loads, stresses and safety factors of one pair along a cycle (arrays of the samples).
 
-    ``gears`` (driver, driven) names; ``force_t`` (N) the transmitted force ``|T|/r2``;
-    ``force_n`` (N) the normal force; ``force_bt`` (N) the equivalent spur gear's tangential
+    ``gears`` (driver, driven) names; ``torque_driver`` (N mm) the driver's torque ``T / i`` (same sign
+    convention); ``force_t`` (N) the transmitted force ``|T|/r2``; ``force_n`` (N) the normal force; ``force_bt`` (N) the equivalent spur gear's tangential
     load; ``alpha_w`` (rad); ``K_v``; ``teeth_eq``, ``Y_Fa``, ``Y_Sa``, ``sigma_F`` (MPa),
     ``S_F`` per gear (tuples of two arrays); ``sigma_H`` (MPa) and ``S_H`` per gear.
 
@@ -316,6 +316,7 @@ class PairStress:
     """
 
     gears: tuple[str, str]
+    torque_driver: np.ndarray
     force_t: np.ndarray
     force_n: np.ndarray
     force_bt: np.ndarray
@@ -370,7 +371,7 @@ def pair_stress(torque_driven, *, ratio, r_driven, rho_driver, rho_driven, modul
     sigma_H = 189.8 sqrt(1064 (1/(25 sin 20) + 1/(50 sin 20)) / 10) = 820 MPa.
     """
     T = np.asarray(torque_driven, dtype=float)
-    _positive("ratio", ratio)
+    i = _positive("ratio", ratio)
     r2 = _positive("r_driven", r_driven)
     m = float(_positive("module", module))
     b = float(_positive("face_width", face_width))
@@ -405,7 +406,7 @@ def pair_stress(torque_driven, *, ratio, r_driven, rho_driver, rho_driven, modul
     with np.errstate(invalid="ignore"):
         sH = np.where(mesh_ok, ZE * np.sqrt(np.where(mesh_ok, Kv * Fn * kappa, 0.0) / b), np.inf)
     SH = tuple(_safety(mat.sigma_H_limit_MPa, sH) for mat in mats)
-    return PairStress(gears=tuple(gears), force_t=Ft, force_n=Fn, force_bt=Fbt, alpha_w=aw, K_v=Kv,
+    return PairStress(gears=tuple(gears), torque_driver=T / i * ones, force_t=Ft, force_n=Fn, force_bt=Fbt, alpha_w=aw, K_v=Kv,
                       teeth_eq=tuple(zs), Y_Fa=tuple(YF), Y_Sa=tuple(YS), sigma_F=tuple(sF), sigma_H=sH,
                       S_F=tuple(SF), S_H=SH, materials=mats, tooth_ok=tuple(ok), mesh_ok=mesh_ok,
                       method={"bending": "ISO 6336-3 method B, simplified (load at the tip, Y_eps = K_A = "
