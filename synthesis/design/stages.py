@@ -212,8 +212,9 @@ def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> 
                                 extra="set tuning.enabled = true")
     stage = None
     dyn = None
+    dyn_on = bool(spec.dynamics and spec.dynamics["enabled"])
     with prog.step(("gear train: ratio split, pitch curves, teeth, checks" if spec.gears["enabled"] else
-                    "gear train (off)") + ("; dynamics and strength" if spec.dynamics["enabled"] else "")):
+                    "gear train (off)") + ("; dynamics and strength" if dyn_on else "")):
         if spec.gears["enabled"]:
             try:
                 stage, gnotes = _gear_stage(sm, curve, spec, d, prog)
@@ -221,7 +222,7 @@ def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> 
                 raise DesignError(f"gears: {exc}; change the [gears] options (split, apex_offset_mm, "
                                   "gear_top_mm, module_min_mm)") from None
             notes += gnotes
-        if spec.dynamics["enabled"]:  # synthesis.dynamics (issue 13)
+        if dyn_on:  # synthesis.dynamics (issue 13)
             from ..dynamics import design_dynamics
 
             try:
