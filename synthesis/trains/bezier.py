@@ -22,6 +22,12 @@ opposite ray, as polar coordinates do):
 ``"closed_c1"``
     degree 12 on ``P_1 .. P_11, 2 P_1 - P_2, P_1``: the added point mirrors ``P_2``
     through ``P_1`` so that the closed curve is also tangent-continuous (C1) there.
+``"closed_midpoint"``
+    degree 12 on ``M, P_1 .. P_11, M`` with ``M = (P_1 + P_11) / 2``: the curve starts and
+    ends at the midpoint of the first and last points, where the two end tangents
+    ``12 (P_1 - M)`` and ``12 (M - P_11)`` are equal, so it is tangent-continuous (C1)
+    there without moving or adding a free point -- the usual closure of an open control
+    polygon whose end points are free. Under Table 1 it is convex and star-shaped.
 ``"cyclic"``
     the periodic analogue of a Bezier curve (Roth, Juhasz, Schicho, Hoffmann, CAGD 26,
     2009, "cyclic curves"): ``C(u) = sum_i c_n (1 + cos(u - 2 pi i/(2n+1)))^n P_i``
@@ -64,6 +70,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Callable, Sequence
 
 import numpy as np
@@ -78,7 +85,7 @@ TWO_PI = 2.0 * math.pi
 TABLE1_R_MM = (50.0, 8.0, 51.0, 67.0, -4.0, -43.0, 113.0, 50.0, 24.0, 10.0, 31.0)
 TABLE1_THETA_DEG = (31.0, 96.0, 34.0, 182.0, 285.0, 240.0, 175.0, 235.0, 280.0, 305.0, 287.0)
 
-CLOSURES = ("closed", "closed_c1", "cyclic", "periodic_bspline", "polar_chart", "mirrored")
+CLOSURES = ("closed", "closed_c1", "closed_midpoint", "cyclic", "periodic_bspline", "polar_chart", "mirrored")
 ANGLE_SENSES = ("ccw", "cw")
 
 
@@ -170,6 +177,20 @@ def control_points(r_mm: Sequence[float], theta_deg: Sequence[float], *, angle_s
 
 def bernstein(n: int, t: np.ndarray) -> np.ndarray:
     """Bernstein basis of degree ``n`` at ``t`` in [0, 1], shape ``(len(t), n + 1)``."""
+    t = np.asarray(t, dtype=float)
+    if t.ndim == 1 and t.size > 64 and t[0] == 0.0 and t[-1] == 1.0 and np.allclose(np.diff(t), 1.0 / (t.size - 1)):
+        return _bernstein_uniform(int(n), t.size)        # the uniform tables every curve uses: computed once
+    return _bernstein(n, t)
+
+
+@lru_cache(maxsize=32)
+def _bernstein_uniform(n: int, size: int) -> np.ndarray:
+    B = _bernstein(n, np.linspace(0.0, 1.0, size))
+    B.setflags(write=False)
+    return B
+
+
+def _bernstein(n: int, t: np.ndarray) -> np.ndarray:
     t = np.asarray(t, dtype=float)[:, None]
     k = np.arange(n + 1)[None, :]
     binom = np.array([math.comb(n, i) for i in range(n + 1)], dtype=float)[None, :]
@@ -250,6 +271,9 @@ def bezier_curve_points(r_mm, theta_deg, *, closure: str = "closed", angle_sense
         return bezier(np.vstack([P, P[:1]]), t)
     if closure == "closed_c1":
         return bezier(np.vstack([P, 2 * P[0] - P[1], P[:1]]), t)
+    if closure == "closed_midpoint":
+        M = 0.5 * (P[:1] + P[-1:])
+        return bezier(np.vstack([M, P, M]), t)
     if closure == "cyclic":
         return cyclic_curve(P, np.linspace(0.0, TWO_PI, n + 1))
     if closure == "periodic_bspline":
@@ -303,6 +327,54 @@ def bezier_radius_samples(r_mm, theta_deg, *, closure: str = "closed", angle_sen
     a, r = _polar_of_parametric(xy, f"{closure} Bezier curve")
     g = np.linspace(0.0, TWO_PI, n_grid, endpoint=False)
     return np.interp(g, np.append(a, a[0] + TWO_PI), np.append(r, r[0]), period=TWO_PI)
+
+
+def closure_matrix(closure: str, n_points: int) -> np.ndarray:
+    """The matrix ``E`` that makes the full control polygon ``E @ P`` of a closed Bezier curve from its
+    ``n_points`` free points ``P`` (``closed``, ``closed_c1``, ``closed_midpoint``: the closures linear in P)."""
+    m = n_points
+    if closure == "closed":
+        E = np.zeros((m + 1, m))
+        E[:m] = np.eye(m)
+        E[m, 0] = 1.0
+    elif closure == "closed_c1":
+        E = np.zeros((m + 2, m))
+        E[:m] = np.eye(m)
+        E[m, 0], E[m, 1] = 2.0, -1.0
+        E[m + 1, 0] = 1.0
+    elif closure == "closed_midpoint":
+        E = np.zeros((m + 2, m))
+        E[1:m + 1] = np.eye(m)
+        E[0, 0] = E[0, m - 1] = E[m + 1, 0] = E[m + 1, m - 1] = 0.5
+    else:
+        raise InputError(f"closure {closure!r} is not a Bezier closure linear in the control points; "
+                         "use closed, closed_c1 or closed_midpoint")
+    return E
+
+
+def bezier_fit_matrix(closure: str, n_points: int = 11, samples: int = 256, smoothing: float = 1e-3) -> np.ndarray:
+    """``G`` (``n_points`` x ``samples``): the free control points ``P = G @ T`` whose closed Bezier curve
+    passes nearest (least squares) to the points ``T`` given at the parameters ``t_j = (j + 1/2) / samples``,
+    with ``smoothing`` times the squared second differences of the closed control polygon added (degree-12
+    Bernstein fits are ill-conditioned, condition number 1.7e3: without it the points run off to metres)."""
+    E = closure_matrix(closure, n_points)
+    t = (np.arange(samples) + 0.5) / samples
+    A = bernstein(E.shape[0] - 1, t) @ E
+    q = E.shape[0] - 1                        # distinct points of the closed polygon (the last repeats the first)
+    D = np.zeros((q, q))
+    for i in range(q):
+        D[i, i], D[i, (i - 1) % q], D[i, (i + 1) % q] = -2.0, 1.0, 1.0
+    R = D @ E[:q]
+    return np.linalg.solve(A.T @ A + smoothing * R.T @ R, A.T)
+
+
+def polar_control_values(points: np.ndarray, *, angle_sense: str = "ccw") -> tuple[list[float], list[float]]:
+    """``(r_mm, theta_deg)`` of Cartesian control points (the inverse of :func:`control_points`; theta in [0, 360))."""
+    P = np.asarray(points, dtype=float)
+    s = 1.0 if angle_sense == "ccw" else -1.0
+    r = np.hypot(P[:, 0], P[:, 1])
+    th = np.degrees(np.arctan2(s * P[:, 1], P[:, 0])) % 360.0
+    return [float(v) for v in r], [float(v) for v in th]
 
 
 # -----------------------------------------------------------------------------
@@ -491,30 +563,55 @@ def grid_pitch_curve(r_grid: np.ndarray, *, family: str = "bezier", construction
 # -----------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class CurveGeometry:
-    """Arc length (mm), smallest convex radius of curvature and smallest concave |radius| (mm, inf if none)."""
+    """Arc length (mm), smallest convex radius of curvature and smallest concave |radius| (mm, inf if none),
+    radius range, the largest pressure-angle deviation ``|90 deg - mu|`` (deg, ``tan mu = r / |dr/dalpha|``,
+    as :mod:`synthesis.gears.checks`), and the signed curvature (1/mm, > 0 convex) at the ``n`` sample angles."""
 
     arc_length: float
     min_convex_radius_of_curvature: float
     min_concave_radius_of_curvature: float
     min_radius: float
     max_radius: float
+    max_pressure_deviation_deg: float = math.nan
+    curvature: np.ndarray | None = field(default=None, repr=False)
 
 
-def curve_geometry(curve: PitchCurve, n: int = 4096) -> CurveGeometry:
-    """Curvature by five-point periodic differences of r(alpha) on ``n`` points, length by the trapezoid rule."""
+def curve_geometry(curve: PitchCurve, n: int = 4096, *, lowpass: int | None = None) -> CurveGeometry:
+    """Curvature by five-point periodic differences of r(alpha) on ``n`` points, length by the trapezoid rule.
+
+    ``lowpass``: take r, r' and r'' from the Fourier series of the samples instead, cut after that many
+    harmonics (the fast path's grid curves are linear in between: differencing them twice amplifies the
+    interpolation error, which the cut removes; ``n // 16`` agrees with the full path to about 0.5 %).
+    """
     from ..gears.planar import polar_curvature
 
     _, r = curve.samples(n)
     h = TWO_PI / n
-    rp1, rm1, rp2, rm2 = np.roll(r, -1), np.roll(r, 1), np.roll(r, -2), np.roll(r, 2)
-    dr = (rm2 - 8 * rm1 + 8 * rp1 - rp2) / (12 * h)
-    d2r = (-rm2 + 16 * rm1 - 30 * r + 16 * rp1 - rp2) / (12 * h * h)
+    if lowpass is not None:
+        c = np.fft.rfft(r)
+        k = np.arange(c.size)
+        c[k > lowpass] = 0.0
+        r = np.fft.irfft(c, n)
+        dr = np.fft.irfft(1j * k * c, n)
+        d2r = np.fft.irfft(-(k * k) * c, n)
+    else:
+        rp1, rm1, rp2, rm2 = np.roll(r, -1), np.roll(r, 1), np.roll(r, -2), np.roll(r, 2)
+        dr = (rm2 - 8 * rm1 + 8 * rp1 - rp2) / (12 * h)
+        d2r = (-rm2 + 16 * rm1 - 30 * r + 16 * rp1 - rp2) / (12 * h * h)
     kappa = polar_curvature(r, dr, d2r)
     length = float(np.mean(np.sqrt(r * r + dr * dr)) * TWO_PI)
     convex = kappa > 0
     rho_cx = float((1.0 / kappa[convex]).min()) if convex.any() else math.inf
     rho_cc = float((-1.0 / kappa[~convex]).min()) if (~convex).any() else math.inf
-    return CurveGeometry(length, rho_cx, rho_cc, float(r.min()), float(r.max()))
+    dev = float(np.degrees(np.max(np.abs(0.5 * np.pi - np.arctan2(r, np.abs(dr))))))
+    return CurveGeometry(length, rho_cx, rho_cc, float(r.min()), float(r.max()), dev, kappa)
+
+
+def train_geometry(gears, *, fast: bool, n: int | None = None) -> list[CurveGeometry]:
+    """:func:`curve_geometry` of each gear: 8192 points by differences on the full path, 2048 points
+    with a 1/16 low-pass on the fast path."""
+    n = n or (2048 if fast else 8192)
+    return [curve_geometry(g, n, lowpass=n // 16 if fast else None) for g in gears]
 
 
 __all__ = [
@@ -522,4 +619,5 @@ __all__ = [
     "control_points", "bernstein", "bezier", "cyclic_curve", "periodic_bspline", "bezier_curve_points",
     "bezier_pitch_curve", "bezier_radius_samples", "circle_pitch_curve", "ellipse_pitch_curve",
     "fourier_pitch_curve", "sampled_pitch_curve", "grid_pitch_curve", "conjugate", "curve_geometry",
+    "train_geometry", "closure_matrix", "bezier_fit_matrix", "polar_control_values",
 ]

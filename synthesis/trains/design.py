@@ -60,6 +60,7 @@ from .bezier import (
     fourier_pitch_curve,
     grid_pitch_curve,
 )
+from .gearing import GearSettings
 from .kinematics import CHAINS, ArmParameters, Train, build_train, train_motion
 from .targets import TargetReport, TargetSettings, evaluate_targets
 
@@ -70,7 +71,10 @@ except ModuleNotFoundError:          # pragma: no cover - Python 3.10
 
 KIND = "differential_bezier"
 FAMILIES = ("bezier", "ellipse", "fourier", "circle")
+#: The working design a new user finds first: Table 1 optimised (all ten targets, every gear check).
 EXAMPLE = files("synthesis") / "data" / "seed000_bezier.toml"
+#: The paper's own design (Table 1 as printed), the reproduction case.
+PAPER = files("synthesis") / "data" / "seed000_zhou2023_table1.toml"
 
 #: Table 2 of seed 000, theoretical design (deg).
 TABLE2_THEORY = {"picking_angle": 8.0, "pushing_angle": 62.0, "angle_difference": 54.0}
@@ -104,6 +108,7 @@ class Design:
     arm: ArmParameters = ArmParameters()
     plant_spacing: float = 200.0
     targets: TargetSettings = TargetSettings()
+    gears: GearSettings = GearSettings()
     export: ExportSettings = ExportSettings()
     compare_with: str | None = None
     optimise: dict | None = None
@@ -130,10 +135,17 @@ class Design:
             sun = self.pitch_curve()
         return build_train(sun, chain=self.chain, method=self.method, fast=fast, n=n)
 
-    def evaluate(self, *, fast: bool = False, refine: bool = True, n: int = 1441) -> tuple[Train, TargetReport]:
+    def evaluate(self, *, fast: bool = False, refine: bool = True, n: int = 1441,
+                 geometry=None) -> tuple[Train, TargetReport]:
         train = self.train(fast=fast)
         return train, evaluate_targets(train, self.arm, self.targets, plant_spacing=self.plant_spacing,
-                                       n=n, refine=refine)
+                                       n=n, refine=refine, profile_shift=self.gears.profile_shift,
+                                       geometry=geometry)
+
+    def evaluate_on(self, train: Train, *, refine: bool = True, n: int = 1441, geometry=None) -> TargetReport:
+        """The ten targets of this design's arm on an already built ``train``."""
+        return evaluate_targets(train, self.arm, self.targets, plant_spacing=self.plant_spacing, n=n,
+                                refine=refine, profile_shift=self.gears.profile_shift, geometry=geometry)
 
     def with_curve(self, **changes) -> "Design":
         curve = dict(self.curve)
@@ -148,6 +160,7 @@ class Design:
             "arm": {"S_mm": self.arm.S, "H1_mm": self.arm.H1, "delta0_deg": math.degrees(self.arm.delta0),
                     "phiH0_deg": math.degrees(self.arm.phi_H0)},
             "operation": {"plant_spacing_mm": self.plant_spacing},
+            "gears": self.gears.as_dict(),
             "targets": self.targets.as_dict(),
         }
 
@@ -155,7 +168,7 @@ class Design:
         """The design as a TOML file that :func:`read_design` reads back."""
         d = self.as_dict()
         lines = [f'kind = "{KIND}"', f"name = {json.dumps(self.name)}", ""]
-        for table in ("pitch_curve", "train", "arm", "operation"):
+        for table in ("pitch_curve", "train", "arm", "operation", "gears"):
             lines.append(f"[{table}]")
             for k, v in d[table].items():
                 lines.append(f"{k} = {_toml_value(v)}")
@@ -244,7 +257,7 @@ def design_from_mapping(data: dict, source: str = "design") -> Design:
     if kind != KIND:
         raise DesignError(f"{source}: kind must be {KIND!r} for this design, got {kind!r}")
     _check_keys(data, {"kind", "name", "compare_with", "pitch_curve", "train", "arm", "operation", "targets",
-                       "export", "optimise"}, "top level")
+                       "gears", "export", "optimise"}, "top level")
     name = data.get("name", "differential Bezier design")
     if not isinstance(name, str):
         raise DesignError(f"name must be a string, got {name!r}")
@@ -311,6 +324,11 @@ def design_from_mapping(data: dict, source: str = "design") -> Design:
     except InputError as exc:
         raise DesignError(str(exc)) from None
 
+    try:
+        gears = GearSettings.from_mapping(_table(data, "gears"))
+    except InputError as exc:
+        raise DesignError(str(exc)) from None
+
     ex = _table(data, "export")
     _check_keys(ex, {"teeth", "thickness_mm", "scene", "frames", "figures"}, "export")
     for key in ("teeth", "scene", "figures"):
@@ -332,7 +350,7 @@ def design_from_mapping(data: dict, source: str = "design") -> Design:
         except InputError as exc:
             raise DesignError(str(exc)) from None
     return Design(name=name, family=family, curve=curve, chain=chain, method=method, arm=arm, plant_spacing=H,
-                  targets=targets, export=export, compare_with=compare, optimise=opt)
+                  targets=targets, gears=gears, export=export, compare_with=compare, optimise=opt)
 
 
 def read_design(path_or_dict) -> Design:
@@ -358,8 +376,13 @@ def read_design(path_or_dict) -> Design:
 
 
 def example_design() -> Design:
-    """The bundled Table 1 example (``synthesis/data/seed000_bezier.toml``)."""
+    """The bundled working design (``synthesis/data/seed000_bezier.toml``: Table 1 optimised)."""
     return read_design(Path(str(EXAMPLE)))
+
+
+def paper_design() -> Design:
+    """The paper's Table 1 design as printed (``synthesis/data/seed000_zhou2023_table1.toml``)."""
+    return read_design(Path(str(PAPER)))
 
 
 # -----------------------------------------------------------------------------
@@ -568,5 +591,5 @@ def run_design(path_or_dict, out_dir, *, optimise: bool | None = None, progress:
 
 
 __all__ = ["KIND", "FAMILIES", "Design", "DesignResult", "ExportSettings", "TABLE2_THEORY", "TABLE2_PROTOTYPE",
-           "REPRODUCTION_TOL_DEG", "table1_design", "design_from_mapping", "read_design", "example_design",
+           "REPRODUCTION_TOL_DEG", "table1_design", "design_from_mapping", "read_design", "example_design", "paper_design",
            "interpretations", "reproduction_rows", "survey_interpretations", "run_design"]

@@ -1,21 +1,48 @@
-"""Global search for a design that meets all ten targets with the largest smallest margin.
+"""Search for a design that meets all ten targets and every gear check with the largest smallest margin.
 
-The variables are Table 1's: the control points ``(r_i, theta_i)``, S, H1, delta0 and
-phi_H0 (a Bezier design), each within a box around the starting design. The
-objective is the smallest *normalised* margin of the ten targets (each capped at
-1, so that a target met by far does not hide the others), to be maximised; a
-candidate whose pitch curve is not star-shaped, or whose gears cannot be built,
-scores -20. The search maximises :func:`merit`, the smallest margin less a fifth of the
-summed shortfalls (it equals the smallest margin once all targets are met). The search is scipy's differential evolution, seeded (the same seed gives
-the same design), evaluated on the fast grid path (:mod:`synthesis.trains.bezier`),
-and the winner is evaluated again on the full path (the numbers reported;
-``final_full=False`` keeps the grid path, for quick runs). The
-paper's "parameter-guided" heuristic (Zhao & Du 2013) is not published in a form
-that could be re-implemented; the paper's own Table 1 is the baseline instead.
+What is maximised: :func:`merit`, the smallest *normalised* margin of the ten targets and of
+the gear checks of :func:`synthesis.trains.gearing.fast_gear_checks` (undercut with profile
+shift, concave stretches, the pressure-angle swing, hub room, tip thickness, equivalent
+contact ratio), each capped at 1 so that one met by far does not hide the others, less a fifth
+of the summed shortfalls (it equals the smallest margin once everything is met). A candidate
+whose pitch curve is not star-shaped or whose gears cannot be built scores -20. Candidates
+are evaluated on the fast grid path; the winner again on the full path (the numbers reported).
 
-``closure="closed_c1"`` by default: a closed Bezier curve with a corner
-(``"closed"``, ``"polar_chart"``) has a radius of curvature of zero there, so no
-module can meet target 2, whatever the other points.
+Two methods (``OptimiseSettings.method``):
+
+``"staged"`` (default) -- a feasibility phase, then a polish, both CMA-ES (:mod:`.cma`, seeded):
+
+1. *Smooth curves, arm aligned.* The sun's polar radius is a Fourier series of ``harmonics``
+   terms, and the eleven control points are the least-squares Bezier fit of that curve
+   (:func:`~synthesis.trains.bezier.bezier_fit_matrix`, closure ``closed_midpoint``): every
+   candidate is a true Bezier design, but the search moves through smooth, star-shaped curves
+   only. The arm is set from the train: at the carrier angle where the planet turns fastest
+   relative to the carrier (``psi_c``, plus an offset ``d_psi``) the arm points radially outwards
+   (``delta0 = -phi_4H(psi_c) + d_delta``) and the carrier points at the tray
+   (``phi_H0 = psi_c + tray normal + d_phi``): there the tip's velocity, ``e(phi0) [3a + S e(theta)
+   (1 - dtheta/dpsi)]``, vanishes or reverses when ``dtheta/dpsi >= 1 + 3a/S``, so the trajectory
+   has the cusp or loop at the tray that picking and pulling out need (targets 3-5); a smooth
+   bulge there pulls out less than a millimetre, and a search over the raw angles stalls on
+   it. Variables: the ``2 harmonics + 1`` coefficients, S, H1, d_delta, d_phi, d_psi and the profile
+   shift. The start is the starting design's own pitch curve projected on the harmonics (Table 1's
+   under ``closed_midpoint``: r0 = 21.3 mm), with its S and H1 and the offsets zero. Restarts
+   (with twice the population, "IPOP") when a run stalls without meeting everything.
+2. *Polish.* The eleven control points (Cartesian, mm), S, H1, delta0, phi_H0 and the shift,
+   free, from the phase-1 design, for ``polish_evaluations``.
+
+The phase-1 stop: as soon as everything is met and ``patience`` generations bring no gain,
+or at its budget. ``feasible_evaluations`` / ``feasible_s`` record when the first design
+meeting every target and check (fast path) was found.
+
+``"de"`` -- scipy's differential evolution over Table 1's 26 raw parameters (control points
+``(r_i, theta_i)``, S, H1, delta0, phi_H0) in a box around the start, in ``stages`` of shrinking
+boxes: the method of the first version, kept to repeat its runs.
+
+The paper's "parameter-guided" heuristic (Zhao & Du 2013) is not published in a form that could
+be re-implemented; the paper's own Table 1 is the start instead. A closed Bezier curve with a
+corner (``"closed"``, ``"polar_chart"``) has a radius of curvature of zero there, so no module
+can meet target 2, whatever the other points: the optimiser works under ``closed_midpoint``
+(or ``closed_c1``).
 
 Progress: a bar on stderr, one step per generation (tqdm if installed).
 """
@@ -29,7 +56,7 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 from scipy.optimize import differential_evolution
 
-from ..errors import GearError, InputError, SynthesisError
+from ..errors import GearError, InputError, NoSolutionError, SynthesisError
 from .design import Design
 from .kinematics import ArmParameters
 from .targets import TargetReport
@@ -39,27 +66,57 @@ INVALID_SCORE = -20.0
 
 @dataclass(frozen=True)
 class OptimiseSettings:
-    """Search box and budget. Spans are half-widths around the starting design."""
+    """Method, budget and search box (module docstring). Spans are half-widths around the start."""
 
     seed: int = 0
+    method: str = "staged"
+    closure: str = "closed_midpoint"
+    # staged (CMA-ES)
+    harmonics: int = 3
+    feasibility_evaluations: int = 2400
+    polish_evaluations: int = 600
+    patience: int = 15
+    sigma0: float = 0.3
+    population: int = 0
+    smoothing: float = 1e-3
+    r0_range_mm: tuple[float, float] = (15.0, 80.0)
+    harmonic_span_mm: float = 30.0
+    align_span_deg: float = 20.0
+    profile_shift_range: tuple[float, float] = (-0.5, 0.5)
+    polish_step_mm: float = 2.0
+    polish_step_deg: float = 1.0
+    # differential evolution (method = "de")
     maxiter: int = 12
     popsize: int = 6
-    closure: str = "closed_c1"
     r_span_mm: float = 20.0
     theta_span_deg: float = 25.0
-    S_range_mm: tuple[float, float] = (110.0, 190.0)
-    H1_range_mm: tuple[float, float] = (25.0, 60.0)
     delta0_span_deg: float = 40.0
     phiH0_span_deg: float = 40.0
     mutation: tuple[float, float] = (0.5, 1.0)
     recombination: float = 0.7
+    stages: int = 1
+    shrink: float = 0.4
+    # both
+    S_range_mm: tuple[float, float] = (110.0, 190.0)
+    H1_range_mm: tuple[float, float] = (25.0, 60.0)
     progress: bool = True
     grid: int = 2048
     samples: int = 721
     shortfall_weight: float = 0.2
     final_full: bool = True
-    stages: int = 1
-    shrink: float = 0.4
+    gear_checks: bool = True
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise InputError(f"[optimise] method must be one of {', '.join(METHODS)}, got {self.method!r}")
+        if self.method == "staged" and self.closure not in ("closed_midpoint", "closed_c1"):
+            raise InputError(f"[optimise] the staged method fits smooth curves with closure closed_midpoint or "
+                             f"closed_c1, got {self.closure!r}")
+        if self.harmonics < 1 or self.harmonics > 12:
+            raise InputError(f"[optimise] harmonics must be in 1..12, got {self.harmonics!r}")
+        lo, hi = self.profile_shift_range
+        if not -1.0 < lo <= hi < 1.0:
+            raise InputError(f"[optimise] profile_shift_range must lie in (-1, 1), got {[lo, hi]!r}")
 
     @classmethod
     def from_mapping(cls, data: dict) -> "OptimiseSettings":
@@ -73,8 +130,9 @@ class OptimiseSettings:
                 if not isinstance(v, bool):
                     raise InputError(f"[optimise] {k} must be true or false, got {v!r}")
             elif isinstance(d, int):
-                if not isinstance(v, int) or isinstance(v, bool) or v < (0 if k == "seed" else 1):
-                    raise InputError(f"[optimise] {k} must be a whole number, got {v!r}")
+                low = 0 if k in ("seed", "population", "polish_evaluations") else 1
+                if not isinstance(v, int) or isinstance(v, bool) or v < low:
+                    raise InputError(f"[optimise] {k} must be a whole number >= {low}, got {v!r}")
             elif isinstance(d, str):
                 if not isinstance(v, str):
                     raise InputError(f"[optimise] {k} must be a string, got {v!r}")
@@ -91,9 +149,17 @@ class OptimiseSettings:
         return cls(**kw)
 
 
+METHODS = ("staged", "de")
+
+
 @dataclass(frozen=True, eq=False)
 class OptimisationResult:
-    """The best design found, its targets (full path), and how the search went."""
+    """The best design found, its targets and gear checks (full path), and how the search went.
+
+    ``feasible_evaluations`` / ``feasible_s``: evaluations and seconds until the first candidate met
+    every target and gear check on the fast path (None if none did); ``phases``: per phase, its
+    evaluations, seconds, best merit and restarts.
+    """
 
     design: Design
     report: TargetReport
@@ -105,16 +171,24 @@ class OptimisationResult:
     seed: int
     history: tuple[float, ...] = field(default=())
     settings: OptimiseSettings = OptimiseSettings()
+    checks: tuple = ()
+    feasible_evaluations: int | None = None
+    feasible_s: float | None = None
+    phases: tuple = ()
 
     @property
     def passed(self) -> bool:
-        return self.report.passed
+        """Every target and every gear check met (full path)."""
+        return self.report.passed and all(g.passed for g in self.checks)
 
     def as_dict(self) -> dict:
-        return {"score": self.score, "passed": self.passed, "evaluations": self.evaluations,
-                "generations": self.generations, "elapsed_s": self.elapsed_s, "seed": self.seed,
-                "history": list(self.history), "design": self.design.as_dict(),
-                "targets": self.report.rows(), "start_targets": self.start_report.rows()}
+        return {"score": self.score, "passed": self.passed, "targets_passed": self.report.passed,
+                "evaluations": self.evaluations, "generations": self.generations, "elapsed_s": self.elapsed_s,
+                "seed": self.seed, "method": self.settings.method,
+                "feasible_evaluations": self.feasible_evaluations, "feasible_s": self.feasible_s,
+                "phases": list(self.phases), "history": list(self.history), "design": self.design.as_dict(),
+                "targets": self.report.rows(), "gears": [g.as_dict() for g in self.checks],
+                "start_targets": self.start_report.rows()}
 
 
 class _Bar:
@@ -136,13 +210,14 @@ class _Bar:
         sys.stderr.write(f"\r{self.label} [{'#' * k}{'.' * (w - k)}] {self.n}/{self.total} {note}")
         sys.stderr.flush()
 
-    def update(self, note: str = ""):
-        self.n += 1
+    def update(self, note: str = "", n: int | None = None):
+        step = 1 if n is None else max(0, min(n, self.total) - self.n)
+        self.n += step
         if not self.enabled:
             return
         if self._tqdm is not None:
             self._tqdm.set_postfix_str(note)
-            self._tqdm.update(1)
+            self._tqdm.update(step)
         else:
             self._draw(note)
 
@@ -182,45 +257,261 @@ def design_from_vector(base: Design, x: np.ndarray, closure: str) -> Design:
     return replace(base, curve=curve, arm=arm)
 
 
-def score(report: TargetReport) -> float:
-    """Smallest normalised margin, each capped at 1 (what is maximised and reported)."""
-    return float(min(min(t.normalised_margin, 1.0) for t in report.targets))
+def margins(report: TargetReport, checks=()) -> list[float]:
+    """The normalised margins of the ten targets and of the gear checks (those that have one)."""
+    m = [float(t.normalised_margin) for t in report.targets]
+    m += [float(c.normalized_margin) for c in checks if c.normalized_margin is not None]
+    return [x if not math.isnan(x) else -5.0 for x in m]
 
 
-def merit(report: TargetReport, shortfall_weight: float = 0.2) -> float:
+def score(report: TargetReport, checks=()) -> float:
+    """Smallest normalised margin of the targets and gear checks, each capped at 1 (what is reported)."""
+    return float(min(min(x, 1.0) for x in margins(report, checks)))
+
+
+def merit(report: TargetReport, shortfall_weight: float = 0.2, checks=()) -> float:
     """The search's objective (to be maximised): :func:`score` less ``shortfall_weight`` times the
-    summed normalised shortfalls of the failing targets, so that the search also reduces the
-    violations other than the worst one; equal to :func:`score` once every target is met."""
-    m = [max(min(t.normalised_margin, 1.0), -5.0) for t in report.targets]
+    summed normalised shortfalls of the failing targets and checks, so that the search also reduces
+    the violations other than the worst one; equal to :func:`score` once everything is met."""
+    m = [max(min(x, 1.0), -5.0) for x in margins(report, checks)]
     return float(min(m) - shortfall_weight * sum(-x for x in m if x < 0))
+
+
+def fast_evaluation(design: Design, s: "OptimiseSettings"):
+    """Targets and gear checks of ``design`` on the fast grid path: ``(report, checks)``."""
+    from .bezier import train_geometry
+    from .gearing import fast_gear_checks
+
+    train = design.train(fast=True, n=s.grid)
+    geo = train_geometry(train.gears, fast=True, n=s.grid)
+    _, rep = train, design.evaluate_on(train, refine=False, n=s.samples, geometry=geo)
+    checks = fast_gear_checks(train, rep["module"].value, design.targets, design.gears, geo) if s.gear_checks else []
+    return rep, checks
 
 
 def _fast_score(design: Design, s: OptimiseSettings) -> float:
     try:
-        _, rep = design.evaluate(fast=True, refine=False, n=s.samples)
+        rep, checks = fast_evaluation(design, s)
     except (SynthesisError, ValueError, FloatingPointError, ZeroDivisionError):
         return INVALID_SCORE
-    v = merit(rep, s.shortfall_weight)
+    v = merit(rep, s.shortfall_weight, checks)
     return v if np.isfinite(v) else INVALID_SCORE
 
 
-def optimise(design: Design, settings: OptimiseSettings = OptimiseSettings()) -> OptimisationResult:
-    """Differential evolution over Table 1's parameters; reproducible with ``settings.seed``.
+class _Tracker:
+    """Counts evaluations, keeps the best design and notes when everything was first met."""
 
-    Budget: ``stages * (maxiter + 1) * popsize * (2 n + 4)`` evaluations at about 20 ms
-    each (the default, one stage of 12 generations of 156, takes about 40 s here).
-    With ``stages > 1`` each further stage searches a box ``shrink`` times smaller
-    around the best design so far (seed + stage number), an iterated search that
-    trades breadth for depth.
-    """
-    s = settings
-    start = replace(design.with_curve(closure=s.closure))
-    t0 = time.perf_counter()
-    evals = [0]
-    history: list[float] = []
-    bar = _Bar(s.maxiter * s.stages, s.progress)
+    def __init__(self, s: OptimiseSettings):
+        self.s = s
+        self.t0 = time.perf_counter()
+        self.evaluations = 0
+        self.best = -math.inf
+        self.best_design: Design | None = None
+        self.feasible_evaluations: int | None = None
+        self.feasible_s: float | None = None
+        self.history: list[float] = []
+
+    def score(self, design: Design | None, report=None, checks=()) -> float:
+        """Merit of a design (its report and checks given, or evaluated here on the fast path)."""
+        self.evaluations += 1
+        if design is None:
+            return INVALID_SCORE
+        if report is None:
+            try:
+                report, checks = fast_evaluation(design, self.s)
+            except (SynthesisError, ValueError, FloatingPointError, ZeroDivisionError):
+                return INVALID_SCORE
+        v = merit(report, self.s.shortfall_weight, checks)
+        if not np.isfinite(v):
+            return INVALID_SCORE
+        if v > self.best:
+            self.best, self.best_design = v, design
+            if v >= 0 and self.feasible_evaluations is None:
+                self.feasible_evaluations = self.evaluations
+                self.feasible_s = time.perf_counter() - self.t0
+        return v
+
+
+# -----------------------------------------------------------------------------
+# the staged method: smooth curves with the arm aligned, then the free control points
+# -----------------------------------------------------------------------------
+_ALIGN_GRID = 1024
+
+
+def fourier_projection(curve, harmonics: int) -> np.ndarray:
+    """``(r0, a_1..a_K, b_1..b_K)`` of a pitch curve's polar radius, ``r = r0 + sum a_k cos k alpha + b_k sin k alpha``."""
+    _, r = curve.samples(4096)
+    c = np.fft.rfft(r) / r.size
+    K = harmonics
+    return np.concatenate([[c[0].real], 2.0 * c[1:K + 1].real, -2.0 * c[1:K + 1].imag])
+
+
+class _SmoothCurves:
+    """Fourier coefficients -> the least-squares Bezier control points of that polar curve."""
+
+    def __init__(self, base: Design, s: OptimiseSettings):
+        from .bezier import bezier_fit_matrix, closure_matrix, control_points
+
+        self.base, self.s = base, s
+        c = base.curve
+        self.sense = c.get("angle_sense", "ccw")
+        P = control_points(c["r_mm"], c["theta_deg"], angle_sense=self.sense)
+        self.n_points = len(P)
+        start = (closure_matrix(s.closure, self.n_points) @ P)[0]          # where the curve starts and ends
+        self.alpha_start = math.atan2(start[1], start[0])
+        samples = 256
+        t = (np.arange(samples) + 0.5) / samples
+        self.alpha = self.alpha_start + 2.0 * math.pi * t
+        k = np.arange(1, s.harmonics + 1)
+        self.cos = np.cos(np.outer(self.alpha, k))
+        self.sin = np.sin(np.outer(self.alpha, k))
+        self.G = bezier_fit_matrix(s.closure, self.n_points, samples, s.smoothing)
+
+    def points(self, coeffs: np.ndarray) -> np.ndarray:
+        K = self.s.harmonics
+        r = coeffs[0] + self.cos @ coeffs[1:K + 1] + self.sin @ coeffs[K + 1:2 * K + 1]
+        T = np.column_stack([r * np.cos(self.alpha), r * np.sin(self.alpha)])
+        return self.G @ T
+
+    def design(self, coeffs: np.ndarray) -> Design:
+        from .bezier import polar_control_values
+
+        r, th = polar_control_values(self.points(coeffs), angle_sense=self.sense)
+        return self.base.with_curve(r_mm=r, theta_deg=th, closure=self.s.closure)
+
+
+def aligned_arm(train, S: float, H1: float, d_delta: float, d_phi: float, d_psi: float,
+                tray_normal: float = 0.0) -> ArmParameters:
+    """The arm of phase 1 (module docstring): radially outwards, facing the tray, where the planet turns
+    fastest relative to the carrier (offsets in radians)."""
+    from .kinematics import relative_angles
+
+    psi = np.linspace(0.0, 2.0 * math.pi, _ALIGN_GRID, endpoint=False)
+    rel = np.unwrap(relative_angles(train, psi)[3])
+    speed = np.gradient(rel, psi)
+    psi_c = float(psi[int(np.argmax(speed))]) + d_psi
+    r4 = float(relative_angles(train, np.array([psi_c]))[3, 0])
+    return ArmParameters(float(S), float(H1), -r4 + d_delta, psi_c + tray_normal + d_phi)
+
+
+def _phase1(design: Design, s: OptimiseSettings, tr: _Tracker, bar: "_Bar", rng: np.random.Generator):
+    from .bezier import train_geometry
+    from .cma import CMAES
+    from .gearing import fast_gear_checks
+
+    start_curve = design.pitch_curve()
+    curves = _SmoothCurves(design, s)
+    K = s.harmonics
+    c0 = fourier_projection(start_curve, K)
+    span = math.radians(s.align_span_deg)
+    x0 = np.concatenate([c0, [design.arm.S, design.arm.H1, 0.0, 0.0, 0.0, design.gears.profile_shift]])
+    lo = np.concatenate([[s.r0_range_mm[0]], -s.harmonic_span_mm * np.ones(2 * K),
+                         [s.S_range_mm[0], s.H1_range_mm[0], -span, -span, -span, s.profile_shift_range[0]]])
+    hi = np.concatenate([[s.r0_range_mm[1]], s.harmonic_span_mm * np.ones(2 * K),
+                         [s.S_range_mm[1], s.H1_range_mm[1], span, span, span, s.profile_shift_range[1]]])
+    x0 = np.clip(x0, lo, hi)
+    half = 0.5 * (hi - lo)
+    tray = math.radians(design.targets.tray_normal_deg)
+
+    def decode(x):
+        d = curves.design(x[:2 * K + 1])
+        d = replace(d, gears=replace(d.gears, profile_shift=float(x[-1])))
+        train = d.train(fast=True, n=s.grid)
+        arm = aligned_arm(train, *x[2 * K + 1:2 * K + 6], tray_normal=tray)
+        return replace(d, arm=arm), train
+
+    def value(x):
+        try:
+            d, train = decode(x)
+            geo = train_geometry(train.gears, fast=True, n=s.grid)
+            rep = d.evaluate_on(train, refine=False, n=s.samples, geometry=geo)
+            checks = fast_gear_checks(train, rep["module"].value, d.targets, d.gears, geo) if s.gear_checks else []
+        except (SynthesisError, ValueError, FloatingPointError, ZeroDivisionError):
+            return tr.score(None)
+        return tr.score(d, rep, checks)
+
+    budget = tr.evaluations + s.feasibility_evaluations
+    pop = s.population or None
+    restarts = 0
+    best_run = -math.inf
+    while tr.evaluations < budget:
+        es = CMAES(np.zeros(x0.size), s.sigma0, rng, pop)
+        run_best, stall = -math.inf, 0
+        while tr.evaluations < budget:
+            U = es.ask()
+            vals = []
+            for u in U:
+                x = x0 + u * half
+                xc = np.clip(x, lo, hi)
+                vals.append(-value(xc) + float(np.sum(((x - xc) / half) ** 2)))
+            es.tell(U, vals)
+            gen_best = -min(vals)
+            tr.history.append(tr.best)
+            bar.update(f"phase 1 (smooth curves), best merit {tr.best:+.4f}", tr.evaluations)
+            if gen_best > run_best + 1e-4:
+                run_best, stall = gen_best, 0
+            else:
+                stall += 1
+            if tr.best >= 0 and stall >= s.patience:
+                break
+            if tr.best < 0 and (stall >= 3 * s.patience or es.sigma < 1e-3 * s.sigma0):
+                break
+        best_run = max(best_run, run_best)
+        if tr.best >= 0:
+            break
+        restarts += 1
+        pop = 2 * es.lam                       # IPOP: a restart with twice the population
+    return {"phase": "smooth curves, arm aligned (CMA-ES)", "variables": int(x0.size),
+            "restarts": restarts, "best_merit": tr.best}
+
+
+def _phase2(design: Design, s: OptimiseSettings, tr: _Tracker, bar: "_Bar", rng: np.random.Generator):
+    from .bezier import control_points, polar_control_values
+    from .cma import CMAES
+
+    c = design.curve
+    sense = c.get("angle_sense", "ccw")
+    P0 = control_points(c["r_mm"], c["theta_deg"], angle_sense=sense)
+    n = P0.size
+    a = design.arm
+    x0 = np.concatenate([P0.ravel(), [a.S, a.H1, a.delta0, a.phi_H0, design.gears.profile_shift]])
+    step = np.concatenate([np.full(n, s.polish_step_mm), [s.polish_step_mm, s.polish_step_mm,
+                                                           math.radians(s.polish_step_deg),
+                                                           math.radians(s.polish_step_deg), 0.02]])
+    lo = np.full(x0.size, -np.inf)
+    hi = np.full(x0.size, np.inf)
+    lo[n:n + 2] = [s.S_range_mm[0], s.H1_range_mm[0]]
+    hi[n:n + 2] = [s.S_range_mm[1], s.H1_range_mm[1]]
+    lo[-1], hi[-1] = s.profile_shift_range
+
+    def decode(x):
+        r, th = polar_control_values(x[:n].reshape(-1, 2), angle_sense=sense)
+        d = design.with_curve(r_mm=r, theta_deg=th)
+        return replace(d, arm=ArmParameters(float(x[n]), float(x[n + 1]), float(x[n + 2]), float(x[n + 3])),
+                       gears=replace(d.gears, profile_shift=float(x[-1])))
+
+    budget = tr.evaluations + s.polish_evaluations
+    es = CMAES(np.zeros(x0.size), 1.0, rng, s.population or None)
+    while tr.evaluations < budget:
+        U = es.ask()
+        vals = []
+        for u in U:
+            x = x0 + u * step
+            xc = np.clip(x, lo, hi)
+            try:
+                d = decode(xc)
+            except (SynthesisError, ValueError):
+                d = None
+            vals.append(-tr.score(d) + float(np.sum(((x - xc) / step) ** 2)))
+        es.tell(U, vals)
+        tr.history.append(tr.best)
+        bar.update(f"phase 2 (polish), best merit {tr.best:+.4f}", tr.evaluations)
+    return {"phase": "free control points (CMA-ES)", "variables": int(x0.size), "restarts": 0,
+            "best_merit": tr.best}
+
+
+def _optimise_de(design: Design, s: OptimiseSettings, tr: _Tracker, bar: "_Bar"):
     current = design
-    res = None
     for stage in range(s.stages):
         k = s.shrink ** stage
         ss = replace(s, r_span_mm=s.r_span_mm * k, theta_span_deg=s.theta_span_deg * k,
@@ -232,12 +523,15 @@ def optimise(design: Design, settings: OptimiseSettings = OptimiseSettings()) ->
                 bounds[j] = (max(full_lo, x0[j] - half), min(full_hi, x0[j] + half))
 
         def f(x):
-            evals[0] += 1
-            return -_fast_score(design_from_vector(design, x, s.closure), s)
+            try:
+                d = design_from_vector(design, x, s.closure)
+            except (SynthesisError, ValueError):
+                d = None
+            return -tr.score(d)
 
         def callback(intermediate_result):
             best = -float(intermediate_result.fun)
-            history.append(best)
+            tr.history.append(best)
             bar.update(f"stage {stage + 1}/{s.stages}, best merit {best:+.4f}")
             return False
 
@@ -247,53 +541,106 @@ def optimise(design: Design, settings: OptimiseSettings = OptimiseSettings()) ->
                                          polish=False, init="latinhypercube", x0=x0, callback=callback,
                                          updating="immediate", workers=1)
         current = design_from_vector(design, res.x, s.closure)
+    return current, {"phase": f"differential evolution, {s.stages} stage(s)", "variables": 2 * n + 4,
+                     "restarts": 0, "best_merit": tr.best}
+
+
+def optimise(design: Design, settings: OptimiseSettings = OptimiseSettings()) -> OptimisationResult:
+    """Search for the design with the largest smallest margin (module docstring); reproducible with ``settings.seed``.
+
+    ``method="staged"`` (default): at most ``feasibility_evaluations + polish_evaluations``
+    evaluations of about 10-20 ms each here (3000 by default: well under two minutes).
+    ``method="de"``: ``stages * (maxiter + 1) * popsize * (2 n + 4)`` evaluations.
+    """
+    s = settings
+    if design.family != "bezier":
+        raise InputError(f"the optimiser varies Bezier control points; this design's family is "
+                         f"{design.family!r}, use family = \"bezier\"")
+    start = design.with_curve(closure=s.closure)
+    tr = _Tracker(s)
+    phases = []
+    with np.errstate(all="ignore"):
+        if s.method == "de":
+            bar = _Bar(s.maxiter * s.stages, s.progress)
+            best, info = _optimise_de(design, s, tr, bar)
+            phases.append(dict(info, evaluations=tr.evaluations, seconds=time.perf_counter() - tr.t0))
+        else:
+            rng = np.random.default_rng(s.seed)
+            bar = _Bar(s.feasibility_evaluations + s.polish_evaluations, s.progress, "optimise (evaluations)")
+            e0 = tr.evaluations
+            phases.append(dict(_phase1(start, s, tr, bar, rng), evaluations=tr.evaluations - e0,
+                               seconds=time.perf_counter() - tr.t0))
+            if tr.best_design is None:
+                raise NoSolutionError("the optimiser found no buildable design (every candidate's pitch curve "
+                                      "was invalid); start from another design or widen the box")
+            t1, e1 = time.perf_counter(), tr.evaluations
+            if s.polish_evaluations:
+                phases.append(dict(_phase2(tr.best_design, s, tr, bar, rng), evaluations=tr.evaluations - e1,
+                                   seconds=time.perf_counter() - t1))
+            best = tr.best_design
     bar.close()
-    best = current
+    if s.method == "de" and tr.best_design is not None and tr.best > _fast_score(best, s):
+        best = tr.best_design
 
     def final(d):
+        from .gearing import train_gear_checks
+
         if s.final_full:
             try:
-                return d.evaluate()[1]
+                train, rep = d.evaluate()
+                return rep, tuple(train_gear_checks(train, rep["module"].value, d.targets, d.gears))
             except GearError:
                 pass
-        return d.evaluate(fast=True)[1]
+        rep, checks = fast_evaluation(d, s)
+        return rep, ()
 
-    report, start_report = final(best), final(start)
+    report, checks = final(best)
+    start_report = final(start)[0] if s.final_full else fast_evaluation(start, s)[0]
+    full_checks = [c for g in checks for c in g.checks]
     return OptimisationResult(design=replace(best, name=f"{design.name}, optimised (seed {s.seed})"),
-                              report=report, start_report=start_report, score=score(report),
-                              evaluations=evals[0], generations=len(history),
-                              elapsed_s=time.perf_counter() - t0, seed=s.seed, history=tuple(history), settings=s)
+                              report=report, start_report=start_report, score=score(report, full_checks),
+                              evaluations=tr.evaluations, generations=len(tr.history),
+                              elapsed_s=time.perf_counter() - tr.t0, seed=s.seed, history=tuple(tr.history),
+                              settings=s, checks=checks, feasible_evaluations=tr.feasible_evaluations,
+                              feasible_s=tr.feasible_s, phases=tuple(phases))
 
 
 def main(argv=None) -> int:
-    """``python -m synthesis.trains.optimise [DESIGN.toml] [--seed N] [--maxiter N] [--popsize N] [--stages N] [--out FILE]``.
+    """``python -m synthesis.trains.optimise [DESIGN.toml] [--seed N] [--method staged|de] [--out FILE] ...``.
 
-    Optimises the design (default: the bundled Table 1 example), prints the targets
-    and writes the best design as TOML to ``--out`` (default ``optimised.toml``).
-    Spans: ``--r-span``, ``--theta-span``, ``--angle-span`` (delta0 and phi_H0).
+    Optimises the design (default: the paper's Table 1, ``synthesis/data/seed000_zhou2023_table1.toml``),
+    prints the targets and gear checks and writes the best design as TOML to ``--out`` (default
+    ``optimised.toml``). Staged budget: ``--feasibility-evaluations``, ``--polish-evaluations``;
+    differential evolution: ``--maxiter``, ``--popsize``, ``--stages``, ``--r-span``, ``--theta-span``,
+    ``--angle-span`` (delta0 and phi_H0).
     """
     import argparse
 
-    from .design import example_design, read_design
+    from .design import paper_design, read_design
     from .export import write_text_atomic
 
+    d = OptimiseSettings()
     p = argparse.ArgumentParser(prog="python -m synthesis.trains.optimise", description=main.__doc__.splitlines()[0])
-    p.add_argument("design", nargs="?", help="design TOML (default: the bundled Table 1 example)")
+    p.add_argument("design", nargs="?", help="design TOML (default: the paper's Table 1)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--maxiter", type=int, default=OptimiseSettings.maxiter)
-    p.add_argument("--popsize", type=int, default=OptimiseSettings.popsize)
-    p.add_argument("--closure", default=OptimiseSettings.closure)
-    p.add_argument("--r-span", type=float, default=OptimiseSettings.r_span_mm)
-    p.add_argument("--theta-span", type=float, default=OptimiseSettings.theta_span_deg)
-    p.add_argument("--angle-span", type=float, default=OptimiseSettings.delta0_span_deg)
-    p.add_argument("--stages", type=int, default=OptimiseSettings.stages)
+    p.add_argument("--method", choices=METHODS, default=d.method)
+    p.add_argument("--feasibility-evaluations", type=int, default=d.feasibility_evaluations)
+    p.add_argument("--polish-evaluations", type=int, default=d.polish_evaluations)
+    p.add_argument("--maxiter", type=int, default=d.maxiter)
+    p.add_argument("--popsize", type=int, default=d.popsize)
+    p.add_argument("--closure", default=d.closure)
+    p.add_argument("--r-span", type=float, default=d.r_span_mm)
+    p.add_argument("--theta-span", type=float, default=d.theta_span_deg)
+    p.add_argument("--angle-span", type=float, default=d.delta0_span_deg)
+    p.add_argument("--stages", type=int, default=d.stages)
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--out", default="optimised.toml")
     args = p.parse_args(argv)
     try:
-        design = read_design(args.design) if args.design else example_design()
-        s = OptimiseSettings(seed=args.seed, maxiter=args.maxiter, popsize=args.popsize, closure=args.closure,
-                             r_span_mm=args.r_span, theta_span_deg=args.theta_span,
+        design = read_design(args.design) if args.design else paper_design()
+        s = OptimiseSettings(seed=args.seed, method=args.method, feasibility_evaluations=args.feasibility_evaluations,
+                             polish_evaluations=args.polish_evaluations, maxiter=args.maxiter, popsize=args.popsize,
+                             closure=args.closure, r_span_mm=args.r_span, theta_span_deg=args.theta_span,
                              delta0_span_deg=args.angle_span, phiH0_span_deg=args.angle_span,
                              stages=args.stages, progress=not args.no_progress)
         res = optimise(design, s)
@@ -301,8 +648,12 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2 if isinstance(exc, InputError) else 1
     print(res.report.table())
-    print(f"smallest normalised margin {res.score:+.4f}; all ten met: {res.passed}; "
-          f"{res.evaluations} evaluations in {res.elapsed_s:.1f} s (seed {res.seed})")
+    for g in res.checks:
+        print(g.table())
+    feas = (f"first met after {res.feasible_evaluations} evaluations, {res.feasible_s:.1f} s"
+            if res.feasible_evaluations is not None else "never met on the fast path")
+    print(f"smallest normalised margin {res.score:+.4f} (targets and gear checks); all met: {res.passed}; "
+          f"{feas}; {res.evaluations} evaluations in {res.elapsed_s:.1f} s (seed {res.seed}, {s.method})")
     write_text_atomic(args.out, res.design.to_toml())
     print(f"wrote {args.out}")
     return 0

@@ -60,7 +60,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from ..errors import InputError
-from .bezier import curve_geometry
+from .bezier import train_geometry
 from .kinematics import ArmParameters, Train, _arm_motion
 
 TWO_PI = 2.0 * math.pi
@@ -239,10 +239,15 @@ def _arm_points(train: Train, arm: ArmParameters, psi, shift: float = 0.0, plant
 
 
 def _refine(func, psi_grid: np.ndarray, values: np.ndarray, k: int, refine: bool = True) -> float:
-    """Refine a grid extremum (max of ``values`` at index k) by golden section on ``func``."""
-    if not refine:
-        return float(psi_grid[k])
+    """Refine a grid extremum (max of ``values`` at index k) by golden section on ``func``; without
+    ``refine``, the vertex of the parabola through the grid values at k - 1, k, k + 1 (no evaluation)."""
     h = psi_grid[1] - psi_grid[0]
+    if not refine:
+        n = len(values)
+        vm, v0, vp = values[(k - 1) % n], values[k], values[(k + 1) % n]
+        den = vm - 2.0 * v0 + vp
+        step = 0.5 * (vm - vp) / den if den < 0 else 0.0
+        return float(psi_grid[k] + h * min(0.5, max(-0.5, step)))
     res = minimize_scalar(lambda x: -float(func(x)), bounds=(psi_grid[k] - h, psi_grid[k] + h),
                           method="bounded", options={"xatol": 1e-10})
     return float(res.x) if -res.fun >= values[k] else float(psi_grid[k])
@@ -272,23 +277,40 @@ def arm_clearance_target(J1: np.ndarray, G2: np.ndarray, settings: TargetSetting
     return Target("arm_clearance", "l_J1G2", float(d.min()), settings.arm_clearance_min, None, "mm", note)
 
 
-def module_target(train: Train, settings: TargetSettings, n: int | None = None) -> Target:
-    """(2) The module the sharpest pitch curve allows with a whole tooth count (all gears one length)."""
-    n = n or (2048 if train.fast else 8192)
-    geo = [curve_geometry(g, n) for g in train.gears]
+def gear_shifts(profile_shift: float) -> tuple[float, float, float, float]:
+    """Profile shift coefficients of gears 1-4 (sun, I, II, planet) for the sun's ``x``: ``(x, -x, x, -x)``.
+
+    Every mesh is then a V-zero pair ``(x, -x)`` (sun-I, I-II, II-planet), which keeps the pitch
+    curves and centre distances (:mod:`synthesis.gears.checks`)."""
+    x = float(profile_shift)
+    return (x, -x, x, -x)
+
+
+def module_target(train: Train, settings: TargetSettings, n: int | None = None, *,
+                  profile_shift: float = 0.0, geometry=None) -> Target:
+    """(2) The module the sharpest pitch curve allows with a whole tooth count (all gears one length).
+
+    With a profile shift the rack cuts gear k without undercut while ``rho sin^2 alpha0 >= (ha* - x_k) m``
+    (:func:`gear_shifts`; x = 0 is the paper's condition). ``geometry``: the gears'
+    :class:`~synthesis.trains.bezier.CurveGeometry` if already computed on ``n`` points.
+    """
+    geo = geometry if geometry is not None else train_geometry(train.gears, fast=train.fast, n=n)
     L = geo[0].arc_length
     s2 = math.sin(math.radians(settings.pressure_angle_deg)) ** 2
     limits = []
-    for k, g in enumerate(geo):
-        limits.append((g.min_convex_radius_of_curvature * s2 / settings.addendum, k, "undercut"))
+    for k, (g, x) in enumerate(zip(geo, gear_shifts(profile_shift))):
+        ha = settings.addendum - x
+        limits.append((g.min_convex_radius_of_curvature * s2 / ha if ha > 0 else math.inf, k, "undercut"))
         if np.isfinite(g.min_concave_radius_of_curvature):
             limits.append((2.0 * g.min_concave_radius_of_curvature / settings.shaper_teeth, k, "concave"))
     m_curv, k_lim, why = min(limits)
-    z = max(3, math.ceil(L / (math.pi * m_curv) - 1e-9)) if m_curv > 0 else 10 ** 9
+    z = max(3, math.ceil(L / (math.pi * m_curv) - 1e-9)) if 0 < m_curv < math.inf else 10 ** 9
     m = L / (math.pi * z)
     spread = max(g.arc_length for g in geo) - min(g.arc_length for g in geo)
+    shift = f"; profile shift x = {profile_shift:+.3f} (sun, II), {-profile_shift:+.3f} (I, planet)" \
+        if profile_shift else ""
     note = (f"{z} teeth on a {L:.3f} mm pitch curve; limited by gear {k_lim + 1} ({why}); "
-            f"lengths agree to {spread:.2e} mm")
+            f"lengths agree to {spread:.2e} mm{shift}")
     return Target("module", "m_min", float(m), settings.module_min, None, "mm", note)
 
 
@@ -345,12 +367,14 @@ def seedling_line_target(height: float, settings: TargetSettings, note: str = ""
 # all ten
 # -----------------------------------------------------------------------------
 def evaluate_targets(train: Train, arm: ArmParameters, settings: TargetSettings = TargetSettings(), *,
-                     plant_spacing: float = 200.0, n: int = 1441, refine: bool = True) -> TargetReport:
+                     plant_spacing: float = 200.0, n: int = 1441, refine: bool = True,
+                     profile_shift: float = 0.0, geometry=None) -> TargetReport:
     """The ten targets of one design (arm I; arm II is the same half a turn later).
 
     Positions are found on ``n`` carrier angles and, with ``refine`` (default), refined
     to 1e-10 rad by golden section / Brent; ``refine=False`` keeps grid values (the
-    optimiser's quick look, within a grid step).
+    optimiser's quick look, within a grid step). ``profile_shift`` (the sun's x) enters target 2
+    (:func:`module_target`); ``geometry`` passes the gears' curve geometry if already computed.
     """
     psi = np.linspace(0.0, TWO_PI, n, endpoint=False)
     m1 = _arm_motion(train, arm, psi, plant_spacing, 0.0)
@@ -395,6 +419,9 @@ def evaluate_targets(train: Train, arm: ArmParameters, settings: TargetSettings 
 
         if refine and lat(lo_psi) < 0:
             psi_pull_end = float(brentq(lat, lo_psi, fwd[j], xtol=1e-12))
+        elif j:                      # the grid: linear between the two samples that bracket the sideways travel
+            l0, l1 = lateral[j - 1] - settings.pull_lateral, lateral[j] - settings.pull_lateral
+            psi_pull_end = float(fwd[j - 1] + (fwd[j] - fwd[j - 1]) * (-l0 / (l1 - l0) if l1 != l0 else 1.0))
         else:
             psi_pull_end = float(fwd[j])
         h_pull = float(-((J_at(psi_pull_end) - Jp) @ u))
@@ -434,7 +461,8 @@ def evaluate_targets(train: Train, arm: ArmParameters, settings: TargetSettings 
                 return float((_arm_points(train, arm, x, shift=shift, plant_spacing=plant_spacing).J_abs[0] - plant)
                              @ nrm)
             if not refine:
-                heights.append(float(Ja[i, 1] - ground))
+                w = s[i] / (s[i] - s[i + 1])
+                heights.append(float(Ja[i, 1] + w * (Ja[i + 1, 1] - Ja[i, 1]) - ground))
                 continue
             x = brentq(side, tt[i], tt[i + 1], xtol=1e-12)
             y = _arm_points(train, arm, x, shift=shift, plant_spacing=plant_spacing).J_abs[0, 1]
@@ -460,7 +488,7 @@ def evaluate_targets(train: Train, arm: ArmParameters, settings: TargetSettings 
     t6 = pushing_angle_target(Jq, Gq, settings)
     targets = (
         t1,
-        module_target(train, settings),
+        module_target(train, settings, profile_shift=profile_shift, geometry=geometry),
         t3,
         pull_out_target(h_pull, settings, pull_note),
         roller_target(float(dist.min()), settings, roller_note),
@@ -480,4 +508,4 @@ def evaluate_targets(train: Train, arm: ArmParameters, settings: TargetSettings 
 __all__ = ["TargetSettings", "Target", "TargetReport", "TARGET_NAMES", "evaluate_targets", "arm_angle",
            "arm_clearance_target", "module_target", "picking_angle_target", "pull_out_target", "roller_target",
            "pushing_angle_target", "angle_difference_target", "trajectory_height_target", "gearbox_target",
-           "seedling_line_target"]
+           "seedling_line_target", "gear_shifts"]
