@@ -43,6 +43,9 @@ margins are smooth surrogates that vanish exactly where the gear checks of
 * room for the hub: ``r / (hub + (hf* - x) m) - 1``;
 * tip thickness: ``s_a / (s_min m) - 1`` on the equivalent spur gear of radius 1/κ;
 * contact ratio of the equivalent gears: ``ε / ε_min - 1``; module: ``m / m_min - 1``;
+* the gear box clears the arm's sweep (R at most the layout's largest) and stays compact: its
+  pitch sphere at most ``box_drop_max`` below the highest place the arm allows (seed 002 puts the
+  carrier at plane N, §4.1): ``1 - (R_max - R) / box_drop_max``;
 * the two trains clear each other (:func:`synthesis.gears.box.train_clearance`): in plan, the tip
   discs of non-meshing gears of one layer (gear I and I'; gear II, the planet and their turned
   copies) stay ``running_clearance`` apart: ``d / (r_i + r_j + c) - 1``.
@@ -136,6 +139,7 @@ class CodesignOptions:
     apex_offset_range: tuple[float, float] = (-400.0, 100.0)
     start_apex_offsets: tuple[float, ...] = (-200.0, 150.0)
     sphere_radius_min: float = 30.0
+    box_drop_max: float = 60.0
     shift_range: tuple[float, float] = (-0.6, 0.6)
     min_rate: float = 0.1
     layout_rounds: int = 3
@@ -197,6 +201,18 @@ class CodesignPoint:
                                    sphere_radius=None if self.sphere_radius is None else float(self.sphere_radius),
                                    planar_shift=float(self.planar_shift), bevel_shift=float(self.bevel_shift),
                                    planar_teeth=int(self.planar_teeth), bevel_teeth=int(self.bevel_teeth))
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "CodesignPoint":
+        """The point of :meth:`as_dict` (degrees, 1-based mechanism and node numbers)."""
+        return cls(mechanism=int(d["mechanism"]) - 1, theta1=np.radians(np.asarray(d["theta1_deg"], dtype=float)),
+                   theta2=np.radians(np.asarray(d["theta2_deg"], dtype=float)),
+                   fixed=tuple(int(i) - 1 for i in d["fixed_nodes"]),
+                   coefficients=tuple(float(v) for v in d["split_coefficients"]), weight=float(d["split_weight"]),
+                   planar_shift=float(d["planar_shift"]), bevel_shift=float(d["bevel_shift"]),
+                   plane_n=float(d["plane_n_mm"]), apex_offset=float(d["apex_offset_mm"]),
+                   sphere_radius=float(d["sphere_radius_mm"]), planar_teeth=int(d["planar_teeth"]),
+                   bevel_teeth=int(d["bevel_teeth"]), degree=int(d.get("degree", 5)))
 
     def as_dict(self) -> dict:
         return {"mechanism": self.mechanism + 1, "theta1_deg": np.degrees(self.theta1).tolist(),
@@ -268,6 +284,7 @@ class CodesignResult:
     options: CodesignOptions
     depth: float
     pareto: tuple[ParetoPoint, ...] = ()
+    problem: "CodesignProblem | None" = field(default=None, repr=False)
 
     def as_dict(self) -> dict:
         return {"tau": self.tau, "feasible": self.feasible, "binding": list(self.binding),
@@ -497,7 +514,7 @@ class CodesignProblem:
         for pair in ("stage1_planar", "stage2_nonconical"):
             names += [f"contact_ratio_{pair}"] * nw + [f"module_{pair}"]
         names += [f"train_clearance_{a}_{b}" for a, b in _TRAIN_PAIRS]
-        names.append("arm_clearance_to_box")
+        names += ["arm_clearance_to_box", "box_drop"]
         return names
 
     def plan_layout(self, plane_n: float, apex_offset: float):
@@ -558,9 +575,11 @@ class CodesignProblem:
             a12, R_max = self.geometry(d, t)
             train = self.sampled(cur, cf, a12, R, total)
             gm, lengths, mods = self.gear_margins(train, xs, teeth)
-            # the box clears the arm (the layout's clearance, 13 mm at R_max, against the check's 12 mm)
+            # the box clears the arm (the layout's clearance, 13 mm at R_max, against the check's 12 mm), and
+            # it stays within box_drop_max of the highest place the arm allows (a compact carrier, plane N §4.1)
             box = (R_max - R + self.limits.running_clearance * 0.5) / (self.limits.arm_clearance_check)
-            gm = np.concatenate([gm, self.train_margins(train, xs, mods, a12, R, d, t), [box]])
+            drop = 1.0 - (R_max - R) / self.opts.box_drop_max if self.opts.box_drop_max > 0 else 10.0
+            gm = np.concatenate([gm, self.train_margins(train, xs, mods, a12, R, d, t), [box, drop]])
             gm = np.where(np.isfinite(gm), gm, -1e3)
         except (ValueError, InputError, FloatingPointError, np.linalg.LinAlgError):
             req = np.full(nreq, -1e3)
@@ -691,7 +710,7 @@ def layout_depth(problem: CodesignProblem, point: CodesignPoint, gear_design) ->
 
 def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criteria(), gear_options=None,
              options: CodesignOptions = CodesignOptions(), *, plane_n=None, build=None, progress=None,
-             warm_start: CodesignPoint | None = None) -> CodesignResult:
+             warm_start: CodesignPoint | None = None, fixed=None) -> CodesignResult:
     """Co-design the motion curve and the gear train (module docstring).
 
     ``mechanisms`` a list of ``(index, Mechanism)`` to try (index: its number, 0-based, in the synthesis
@@ -700,7 +719,8 @@ def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criter
     ``plane_n`` the start plane-N distance of each mechanism (None: the tip plane); ``build(index,
     point) -> GearTrainDesign`` the real gear build used to correct the layout depth (None: the
     depth stays 25 mm); ``progress`` a callable ``(done, total, text)``; ``warm_start`` a point to
-    start from first (its mechanism is then the only one tried).
+    start from first (its mechanism is then the only one tried); ``fixed`` is accepted for symmetry with the
+    design stages and not used (each problem finds the requirements its start curve cannot change).
     """
     from .gears.build import GearTrainOptions
 
@@ -775,7 +795,7 @@ def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criter
     return CodesignResult(point=point, evaluation=ev, tau=float(tau), feasible=bool(feasible), binding=binding,
                           per_mechanism=tuple(per_mech), starts=total_solves, evaluations=evaluations,
                           elapsed_s=time.perf_counter() - t_start, success=bool(sol.success), message=msg,
-                          options=o, depth=prob.depth)
+                          options=o, depth=prob.depth, problem=prob)
 
 
 def pareto_front(problem: CodesignProblem, z_opt, epsilons, *, maxiter: int = 60, progress=None) -> list[ParetoPoint]:

@@ -55,6 +55,7 @@ class DesignResult:
     timings: dict = field(default_factory=dict)
     elapsed_s: float = 0.0
     dynamics: object = None  # synthesis.dynamics.DynamicsResult (issue 13), or None
+    codesign: object = None  # synthesis.design.stages.CodesignStage (issue 12), or None
 
     @property
     def mechanism(self):
@@ -92,6 +93,28 @@ class DesignResult:
             rows.append(d)
         return rows
 
+    def codesign_dict(self) -> dict:
+        """The ``codesign`` block of ``result.json``: the optimum, the front, and the paper's sequential design
+        (its requirements and gear checks) for the before/after comparison."""
+        cd = self.codesign
+        r = cd.result
+        seq = cd.sequential
+        seq_m = cd.sequential_motion
+        waived = set(self.spec.requirements["waive"])
+
+        def req_rows(table):
+            return [{**x.as_dict(), "waived": x.name in waived} for x in table.rows]
+
+        return {**r.as_dict(),
+                "warm_start": cd.warm_start,
+                "pareto": [{"epsilon": q.epsilon, "requirement_margin": q.requirement_margin, "gear_margin": q.gear_margin,
+                            "binding_requirement": q.binding_requirement} for q in cd.pareto],
+                "sequential": {"mechanism": seq_m.index + 1, "plane_n_mm": seq_m.plane_n,
+                               "requirements": req_rows(seq_m.table),
+                               "gears": [] if seq is None else seq.rows(),
+                               "note": "seed 002's sequential method: the curve tuned for the requirements alone, "
+                                       "then the gears it asks for (the design file's [gears] split)"}}
+
     def as_dict(self) -> dict:
         sm = self.mechanism
         m = sm.mechanism
@@ -125,6 +148,7 @@ class DesignResult:
             "gears": _with_strength_checks([] if self.gears is None else self.gears.rows(), self.dynamics),
             "gear_train": None if self.gears is None else self.gears.parameters(),
             "dynamics": None if self.dynamics is None else self.dynamics.as_dict(),
+            "codesign": None if self.codesign is None else self.codesign_dict(),
             "reproduction": list(self.reproduction),
             "design": self.spec.as_dict(),
             "files": [str(Path(f).name) for f in self.files],

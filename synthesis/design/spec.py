@@ -109,6 +109,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "samples": Key("int", 1440, "samples per carrier turn for the tables, figures and the scene's line",
                        _at_least(8)),
         "second_arm": Key(("half_period", "rigid"), "half_period", "how the second arm moves (motion.trajectory)"),
+        "degree": Key("int", 5, "spline degree of the displacement curve: 5 (quintic, pitch curves of continuous "
+                                "curvature) or 3 (the paper's cubic)", lambda v: None if v in (3, 5) else "must be 3 or 5"),
     },
     "scene": {
         "box_offset_mm": Key("float", 0.0, "seedling-box plane moved this far into the box from the tip at point 1"),
@@ -161,12 +163,43 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                           "high as the arm allows)"),
         "module_min_mm": Key("float", 2.5, "smallest module (tooth counts follow)", _pos),
         "pressure_angle_deg": Key("float", 20.0, "rack pressure angle", _pos),
-        "teeth": Key("bool", True, "cut the planar teeth for the DXF/STL files"),
+        "teeth": Key("bool", True, "cut the teeth of all four gears (DXF/STL files, meshing simulation)"),
         "planar_face_width_mm": Key("float", 10.0, "planar gears' thickness (STL)", _pos),
-        "bevel_face_width_mm": Key("float", 10.0, "bevel gears' face width (STL bands)", _pos),
+        "bevel_face_width_mm": Key("float", 10.0, "bevel gears' face width along the generatrix", _pos),
         "hub_radius_mm": Key("float", 10.0, "room for the hub under the roots (check)", _nonneg),
         "max_pressure_deviation_deg": Key("float", 30.0, "largest swing of the working pressure angle (check)",
                                           _pos),
+        "shaper_teeth": Key("int", 20, "teeth of the shaper cutter for concave stretches (check: its pitch radius "
+                                       "must stay below their |radius of curvature|)", _at_least(6)),
+        "tip_thickness_min": Key("float", 0.25, "least tooth thickness at the tip, a coefficient of the module "
+                                                "(check)", _pos),
+        "contact_ratio_min": Key("float", 1.2, "least contact ratio of each pair (check)", _pos),
+        "backlash_mm": Key("float", 0.1, "circumferential backlash the teeth are cut with", _nonneg),
+        "profile_shift": Key("float2", [0.0, 0.0], "profile shift x of the sun and of gear II (their mates get -x; "
+                                                  "codesign chooses them)"),
+    },
+    "codesign": {  # synthesis.codesign (issue 12): the curve and the gear train in one optimisation
+        "enabled": Key("bool", True, "choose the curve's nodes, the ratio split, the profile shifts, plane N, the "
+                                     "bevel apex and sphere, and the mechanism together, with every gear check "
+                                     "as a constraint"),
+        "mechanisms": Key(("all", "given"), "all", "all: try every synthesized mechanism; given: only "
+                                                   "synthesis.mechanism"),
+        "seed": Key("int", 0, "seed of the random starts"),
+        "starts": Key("int", 1, "starts per apex start (the tuned curve, then random perturbations)", _at_least(1)),
+        "maxiter": Key("int", 150, "SLSQP iterations per start", _at_least(1)),
+        "harmonics": Key("int", 6, "Fourier harmonics of the ratio split", lambda v: None if 0 <= v <= 24
+                         else "must be in 0..24"),
+        "move_abscissae": Key("bool", True, "let the free nodes move along theta1 too (not point 2)"),
+        "min_node_gap_deg": Key("float", 3.0, "nodes stay this far apart in theta1", _nonneg),
+        "apex_offset_range_mm": Key("float2", [-400.0, 100.0], "bevel apex along W from P1: the range searched",
+                                    _range_pair),
+        "start_apex_offsets_mm": Key("float_list", [-200.0, 150.0], "apex offsets the search starts from"),
+        "shift_range": Key("float2", [-0.6, 0.6], "profile shifts searched (coefficient of m)", _range_pair),
+        "box_drop_max_mm": Key("float", 60.0, "the gear box may sit at most this far below the highest place the "
+                                              "arm allows (a compact carrier at plane N, seed 002 §4.1)", _nonneg),
+        "pareto_points": Key("int", 5, "points of the requirement/gear trade-off front (0: none)", _nonneg),
+        "warm_start": Key("str", "", "codesign.json of an earlier run (relative to this file) to start from: "
+                                     "one start, its mechanism only"),
     },
     "dynamics": {  # synthesis.dynamics (issue 13); docs/dynamics.md
         "enabled": Key("bool", True, "inverse dynamics at operating speed: input torque, tooth loads, gear stresses"),
@@ -339,6 +372,39 @@ class DesignSpec:
     gears: dict
     output: dict
     dynamics: dict = None  # type: ignore[assignment]
+    codesign: dict = None  # type: ignore[assignment]
+    base_dir: Path = None  # type: ignore[assignment]  # where relative paths of the file are read from
+
+    def gear_options(self, plane_n: float, **changes):
+        """The :class:`synthesis.gears.GearTrainOptions` of ``[gears]`` at plane N (``changes`` override)."""
+        from ..gears.build import GearTrainOptions
+
+        g = self.gears
+        turns = 1 if g["intermediate_turns"] == "1" else g["intermediate_turns"]
+        x1, x2 = g["profile_shift"]
+        kw = dict(plane_n=plane_n, strategy=g["split"], weight=g["split_weight"], intermediate_turns=turns,
+                  apex_offset=g["apex_offset_mm"], module_min=g["module_min_mm"],
+                  pressure_angle_deg=g["pressure_angle_deg"], hub_radius=g["hub_radius_mm"],
+                  max_pressure_deviation_deg=g["max_pressure_deviation_deg"],
+                  planar_face_width=g["planar_face_width_mm"], bevel_face_width=g["bevel_face_width_mm"],
+                  gear_top=g["gear_top_mm"], cut_teeth=False, shaper_teeth=g["shaper_teeth"],
+                  tip_thickness_min=g["tip_thickness_min"], contact_ratio_min=g["contact_ratio_min"],
+                  planar_shift=x1, bevel_shift=x2, backlash=g["backlash_mm"])
+        kw.update(changes)
+        return GearTrainOptions(**kw)
+
+    def codesign_options(self):
+        """The :class:`synthesis.codesign.CodesignOptions` of ``[codesign]``."""
+        from ..codesign import CodesignOptions
+
+        c = self.codesign
+        return CodesignOptions(seed=c["seed"], starts=c["starts"], maxiter=c["maxiter"], harmonics=c["harmonics"],
+                               move_abscissae=c["move_abscissae"], min_node_gap_deg=c["min_node_gap_deg"],
+                               apex_offset_range=tuple(c["apex_offset_range_mm"]),
+                               start_apex_offsets=tuple(c["start_apex_offsets_mm"]),
+                               shift_range=tuple(c["shift_range"]), box_drop_max=c["box_drop_max_mm"],
+                               plane_n_window=self.synthesis["plane_n_window_mm"], min_rate=self.tuning["min_rate"],
+                               second_arm=self.motion["second_arm"])
 
     def criteria(self):
         """The :class:`synthesis.motion.Criteria` of ``[requirements]``."""
@@ -381,7 +447,8 @@ class DesignSpec:
                 "poses": [{"name": p.name, "matrix": p.matrix.tolist()} for p in self.poses],
                 "synthesis": dict(self.synthesis), "motion": dict(self.motion), "scene": dict(self.scene),
                 "requirements": dict(self.requirements), "tuning": dict(self.tuning), "gears": dict(self.gears),
-                "dynamics": dict(self.dynamics or {}), "output": dict(self.output)}
+                "dynamics": dict(self.dynamics or {}), "codesign": dict(self.codesign or {}),
+                "output": dict(self.output)}
 
 
 def _read_mapping(source) -> tuple[dict, str, Path]:
@@ -475,7 +542,7 @@ def load_design(source=None) -> DesignSpec:
                       compare_with=t["compare_with"], poses=tuple(ps.poses), poses_source=poses_source,
                       synthesis=vals["synthesis"], motion=vals["motion"], scene=vals["scene"],
                       requirements=vals["requirements"], tuning=vals["tuning"], gears=vals["gears"],
-                      output=vals["output"], dynamics=vals["dynamics"])
+                      output=vals["output"], dynamics=vals["dynamics"], codesign=vals["codesign"], base_dir=base)
 
 
 def _paper_pose_matrices() -> list[np.ndarray]:

@@ -1,13 +1,19 @@
 """The stages of a ``spatial_2r`` design and the run that chains them (``synthesis design``).
 
-key poses -> :func:`synthesis.spatial2r.synthesize` -> one mechanism, re-dimensioned by
-plane N -> the 13-node displacement curve, the WPST requirements and their tuning
-(:mod:`synthesis.motion`) -> the two-stage gear train (:mod:`synthesis.gears`) -> URDF, gear
-CSV/DXF/STL, figures, the meshcat scene, the report and ``result.json``.
+key poses -> :func:`synthesis.spatial2r.synthesize` (:func:`synthesis_stage`) -> for each mechanism
+tried, plane N, the 13-node displacement curve, the WPST requirements and their tuning
+(:func:`motion_stage`: the paper's sequential method, the start of the co-design) -> the curve and
+the gear train chosen together (:func:`codesign_stage`, :mod:`synthesis.codesign`) -> the two-stage
+gear train, its teeth and checks (:func:`gear_stage`) -> dynamics and strength -> URDF, gear
+CSV/DXF/STL, figures, the meshcat scene, the report and ``result.json`` (:func:`run_design`).
 
-A requirement no curve can meet (decided by the key poses, or still failing after tuning)
-is a :class:`~synthesis.errors.DesignError` naming it: lower its bound, waive it in
-``requirements.waive`` or change the poses.
+Each stage is a function of the spec and the earlier stages' results, so it can be run and
+tested alone. With ``[codesign] enabled = false`` the pipeline is the paper's: the tuned curve,
+then the gears it asks for. A requirement no curve can meet (decided by the key poses, or, without
+co-design, still failing after tuning) is a :class:`~synthesis.errors.DesignError` naming it: lower
+its bound, waive it in ``requirements.waive`` or change the poses. With co-design a design that
+cannot meet everything is not refused: the one with the least uniform relaxation is kept and the
+report says so (:attr:`synthesis.codesign.CodesignResult.feasible`).
 """
 from __future__ import annotations
 
@@ -29,6 +35,9 @@ from .report import seed002_reproduction
 from .spec import EXAMPLE, REQUIREMENT_KEYS, SCHEMA, DesignSpec, _short, design_kind, load_design
 
 
+# -----------------------------------------------------------------------------
+# stage results
+# -----------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class GearStage:
     """The gear train of a design with its checks (built by synthesis.gears.build.gear_train_for)."""
@@ -43,6 +52,8 @@ class GearStage:
     builder: str
     params: dict = field(default_factory=dict)
     design: object = field(default=None, repr=False)  # the GearTrainDesign of synthesis.gears.build, if it built it
+    bevel_toothed: object = None  # the toothed non-conical pair, when cut
+    meshes: tuple = ()  # meshing simulations of the pairs, when the teeth are cut
 
     @property
     def split(self):
@@ -80,44 +91,263 @@ class GearStage:
                 "planar_teeth": list(self.planar_teeth), "planar_module_mm": self.planar_module,
                 "bevel_teeth": list(self.bevel_teeth), "bevel_module_mm": self.bevel_module,
                 "teeth_cut": self.toothed is not None}
+        if self.design is not None:
+            base["profile_shift"] = {"sun": self.design.planar_profile_shift[0],
+                                     "gear_I": self.design.planar_profile_shift[1],
+                                     "gear_II": self.design.bevel_profile_shift[0],
+                                     "planet": self.design.bevel_profile_shift[1]}
         if self.params:
             base["details"] = self.params
         return base
 
 
-def _gear_stage(sm, curve, spec: DesignSpec, plane_n: float, progress: Progress) -> tuple[GearStage, list[str]]:
+@dataclass(frozen=True, eq=False)
+class MotionStage:
+    """One mechanism's motion by the paper's sequential method: plane N, the linear law, the tuned curve.
+
+    ``index`` the mechanism (0-based); ``plane_n`` its plane-N distance (mm from B); ``curve0``
+    the linear law and ``table0`` its requirements; ``fixed`` the requirements the key poses decide;
+    ``tuning`` the :class:`synthesis.motion.TuningResult` (None when tuning is off); ``curve`` and
+    ``table`` the tuned curve and its requirements; ``traj0``/``traj`` the trajectories.
+    """
+
+    index: int
+    plane_n: float
+    plane: object
+    scene: object
+    criteria: object
+    curve0: object
+    table0: object
+    traj0: object
+    fixed: tuple
+    tuning: object
+    curve: object
+    table: object
+    traj: object
+
+
+@dataclass(frozen=True, eq=False)
+class CodesignStage:
+    """The co-design of a run: its result, the trade-off front, where it started, what it is compared with.
+
+    ``result`` the :class:`synthesis.codesign.CodesignResult`; ``pareto`` its front points;
+    ``warm_start`` the file it started from (None: a fresh run); ``sequential`` the gear stage of the
+    requirement-tuned curve of the design file's mechanism (the paper's sequential method), for the
+    before/after tables; ``sequential_motion`` that motion stage.
+    """
+
+    result: object
+    pareto: tuple
+    warm_start: str | None
+    sequential: GearStage | None
+    sequential_motion: MotionStage
+
+
+# -----------------------------------------------------------------------------
+# the stages
+# -----------------------------------------------------------------------------
+def synthesis_stage(spec: DesignSpec):
+    """Every real spatial 2R mechanism through the design's three key poses (refuses none or a missing index)."""
+    from ..spatial2r import synthesize
+
+    res = synthesize(spec.poses, seed=spec.synthesis["seed"], method=spec.synthesis["method"])
+    n = len(res.mechanisms)
+    k = spec.synthesis["mechanism"]
+    if n == 0:
+        raise DesignError("synthesis.mechanism: no real mechanism reaches these three poses; change the poses")
+    if k > n:
+        raise DesignError(f"synthesis.mechanism = {k} does not exist: the poses give {n} mechanism"
+                          f"{'s' if n != 1 else ''}; choose 1..{n}")
+    return res
+
+
+def _plane_n_of(spec: DesignSpec, m, index: int) -> float:
+    """Plane N of mechanism ``index``: the file's ``plane_n_mm`` for its own mechanism, the tip plane for others."""
+    d_spec = spec.synthesis["plane_n_mm"]
+    own = index == spec.synthesis["mechanism"] - 1
+    d = m.plane_n_through_tip() if (d_spec == "tip" or not own) else float(d_spec)
+    try:
+        m.plane_n(d)
+    except MechanismError as exc:
+        raise DesignError(f"synthesis.plane_n_mm = {_short(d_spec)}: {exc}") from None
+    d_tip = m.plane_n_through_tip()
+    win = spec.synthesis["plane_n_window_mm"]
+    if abs(d - d_tip) > win:
+        raise DesignError(f"synthesis.plane_n_mm = {d:g} puts plane N {d - d_tip:+.1f} mm from the tip at pose 1, "
+                          f"outside the +-{win:g} mm window (seed 002 §4.1); give a distance in "
+                          f"[{d_tip - win:.1f}, {d_tip + win:.1f}], \"tip\", or widen synthesis.plane_n_window_mm")
+    return d
+
+
+def motion_stage(spec: DesignSpec, res, index: int, *, refuse: bool = True, progress: Progress | None = None
+                 ) -> MotionStage:
+    """Plane N, the linear law, the requirements, and (``[tuning] enabled``) the tuned curve of mechanism ``index``.
+
+    ``refuse``: raise a :class:`DesignError` when a requirement fails that the curve cannot fix (or that
+    tuning did not fix); the co-design passes False for the mechanisms it only starts from."""
+    from ..motion import default_scene, evaluate, fixed_requirements, linear_law_curve, replay, tune
+
+    sm = res.mechanisms[index]
+    m = sm.mechanism
+    d = _plane_n_of(spec, m, index)
+    plane = m.plane_n(d)
+    curve0 = linear_law_curve(sm.joint_angles, degree=spec.motion["degree"])
+    sc = spec.scene
+    scene = default_scene(m.T1, pot_depth=sc["pot_depth_mm"], box_offset=sc["box_offset_mm"])
+    criteria = spec.criteria()
+    mo = spec.motion
+    traj0 = replay(m, curve0, mo["samples"], second_arm=mo["second_arm"], root_distance=d)
+    table0 = evaluate(traj0, scene, criteria)
+    fixed = fixed_requirements(table0, scene, curve0)
+    if refuse:
+        _refuse_unreachable(table0, spec, only=fixed, why="fixed by the key poses, so no curve can change it")
+    tuning = None
+    curve = curve0
+    if spec.tuning["enabled"]:
+        opts = spec.tuning_options(d)
+        if progress is not None:
+            with progress.ticking(f"mechanism {index + 1}: SLSQP, {opts.n_starts} start"
+                                  f"{'s' if opts.n_starts != 1 else ''}, {opts.samples} samples/turn"):
+                tuning = tune(m, curve0, scene, criteria, opts)
+        else:
+            tuning = tune(m, curve0, scene, criteria, opts)
+        curve = tuning.after.curve
+    traj = replay(m, curve, mo["samples"], second_arm=mo["second_arm"], root_distance=d)
+    table = evaluate(traj, scene, criteria)
+    if refuse and not (spec.codesign and spec.codesign["enabled"]):
+        if tuning is not None:
+            _refuse_unreachable(table, spec, only=None, why="still failing after tuning the curve")
+        else:
+            _refuse_unreachable(table, spec, only=None, why="failing with the linear-law curve",
+                                extra="set tuning.enabled = true")
+    return MotionStage(index=index, plane_n=d, plane=plane, scene=scene, criteria=criteria, curve0=curve0,
+                       table0=table0, traj0=traj0, fixed=tuple(fixed), tuning=tuning, curve=curve, table=table,
+                       traj=traj)
+
+
+def gear_stage(spec: DesignSpec, sm, curve, options, progress: Progress | None = None, *, cut: bool | None = None,
+               source: str = "") -> tuple[GearStage, list[str]]:
+    """The gear train of ``curve`` on mechanism ``sm`` with :class:`~synthesis.gears.GearTrainOptions` ``options``;
+    the teeth of all four gears and their meshing when ``[gears] teeth`` (or ``cut``)."""
     from ..gears import build
 
-    g = spec.gears
     notes: list[str] = []
-    turns = 1 if g["intermediate_turns"] == "1" else g["intermediate_turns"]
-    opts = build.GearTrainOptions(
-        plane_n=plane_n, strategy=g["split"], weight=g["split_weight"], intermediate_turns=turns,
-        apex_offset=g["apex_offset_mm"], module_min=g["module_min_mm"], pressure_angle_deg=g["pressure_angle_deg"],
-        hub_radius=g["hub_radius_mm"], max_pressure_deviation_deg=g["max_pressure_deviation_deg"],
-        planar_face_width=g["planar_face_width_mm"], bevel_face_width=g["bevel_face_width_mm"],
-        gear_top=g["gear_top_mm"], cut_teeth=False,
-    )
-    with progress.ticking("split, pitch curves, tooth counts, checks"):
-        d = build.gear_train_for(sm, curve, opts, source=f"design file {spec.source}")
+    if progress is not None:
+        with progress.ticking("split, pitch curves, tooth counts, checks"):
+            d = build.gear_train_for(sm, curve, options, source=source or f"design file {spec.source}")
+    else:
+        d = build.gear_train_for(sm, curve, options, source=source or f"design file {spec.source}")
     stage = GearStage(train=d.train, checks=tuple(d.checks), planar_teeth=tuple(d.planar_teeth),
                       planar_module=float(d.planar_module), bevel_teeth=tuple(d.bevel_teeth),
                       bevel_module=float(d.bevel_module), toothed=None,
                       builder="synthesis.gears.build.gear_train_for", params=d.parameters(), design=d)
-    if g["teeth"]:
-        from ..gears.teeth import cut_planar_pair
-
-        try:
-            toothed = cut_planar_pair(stage.planar, int(stage.planar_teeth[0]), module_min=g["module_min_mm"],
-                                      pressure_angle_deg=g["pressure_angle_deg"])
-            stage = dataclasses.replace(stage, toothed=toothed)
-        except (GearError, InputError, AttributeError, ValueError) as exc:
-            notes.append(f"planar teeth not cut ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); "
-                         "the gear DXF/STL files hold the pitch curves only")
+    if spec.gears["teeth"] if cut is None else cut:
+        stage, tnotes = _teeth_and_mesh(stage, spec)
+        notes += tnotes
     return stage, notes
 
 
+def _teeth_and_mesh(stage: GearStage, spec: DesignSpec) -> tuple[GearStage, list[str]]:
+    """Cut the planar teeth (rack cutter, profile shifts of the design)."""
+    from ..gears.teeth import cut_planar_pair
 
+    g = spec.gears
+    notes: list[str] = []
+    try:
+        toothed = cut_planar_pair(stage.planar, int(stage.planar_teeth[0]), module_min=g["module_min_mm"],
+                                  pressure_angle_deg=g["pressure_angle_deg"])
+        stage = dataclasses.replace(stage, toothed=toothed)
+    except (GearError, InputError, AttributeError, ValueError) as exc:
+        notes.append(f"planar teeth not cut ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); "
+                     "the gear DXF/STL files hold the pitch curves only")
+    return stage, notes
+
+
+def codesign_stage(spec: DesignSpec, res, own: MotionStage, progress: Progress | None = None) -> CodesignStage:
+    """Co-design the curve and the gear train (:func:`synthesis.codesign.codesign`) over the mechanisms
+    ``[codesign] mechanisms`` asks for, each started from its requirement-tuned curve (or from
+    ``warm_start``); then the trade-off front and the paper's sequential design for comparison."""
+    from ..codesign import codesign, pareto_front
+    from ..gears import build
+
+    c = spec.codesign
+    opts = spec.codesign_options()
+    warm = None
+    warm_src = None
+    if c["warm_start"]:
+        path = Path(c["warm_start"])
+        path = path if path.is_absolute() else (spec.base_dir or Path.cwd()) / path
+        warm, warm_src = _read_warm_start(path, len(res.mechanisms)), str(path)
+    if warm is not None:
+        indices = [warm.mechanism]
+    elif c["mechanisms"] == "all":
+        indices = list(range(len(res.mechanisms)))
+    else:
+        indices = [own.index]
+    motions = []
+    for j in indices:
+        if j == own.index:
+            motions.append(own)
+        elif warm is not None:
+            motions.append(motion_stage(dataclasses.replace(spec, tuning={**spec.tuning, "enabled": False}), res, j,
+                                        refuse=False))
+        else:
+            motions.append(motion_stage(spec, res, j, refuse=False, progress=progress))
+    base = spec.gear_options(own.plane_n)
+    fixed_sets = {ms.index: ms.fixed for ms in motions}
+
+    def build_for(idx, point):
+        return build.gear_train_for(res.mechanisms[idx], point.curve(), point.gear_options(base))
+
+    bar = None
+    if progress is not None:
+        bar = progress.bar(None, "co-design (SLSQP starts)", total=len(indices) * (
+            1 if warm is not None else opts.starts * len(opts.start_apex_offsets)))
+
+    def tick(done, total, text):
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix_str(text)
+
+    result = codesign([(ms.index, res.mechanisms[ms.index].mechanism) for ms in motions], [ms.curve for ms in motions],
+                      motions[0].scene, motions[0].criteria, base, opts, plane_n=[ms.plane_n for ms in motions],
+                      build=build_for, progress=tick, warm_start=warm, fixed=fixed_sets)
+    if bar is not None:
+        bar.close()
+    pareto = ()
+    if c["pareto_points"] > 0:
+        prob = result.problem
+        tau = result.tau
+        top = max(tau + 0.15, 0.2)
+        eps = np.linspace(tau - 0.15, top, int(c["pareto_points"]))
+        pareto = tuple(pareto_front(prob, prob.vector(result.point), eps, maxiter=max(20, opts.maxiter // 3)))
+    seq, _ = gear_stage(spec, res.mechanisms[own.index], own.curve, base, cut=False,
+                        source="the paper's sequential method: the requirement-tuned curve, the [gears] split")
+    return CodesignStage(result=result, pareto=pareto, warm_start=warm_src, sequential=seq, sequential_motion=own)
+
+
+def _read_warm_start(path: Path, n_mechanisms: int):
+    from ..codesign import CodesignPoint
+
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        p = data.get("point", data)
+        point = CodesignPoint.from_dict(p)
+    except FileNotFoundError:
+        raise DesignError(f"codesign.warm_start = {str(path)!r} does not exist; give the codesign.json of an earlier "
+                          "run (synthesis design writes it) or remove the key") from None
+    except (ValueError, KeyError, TypeError) as exc:
+        raise DesignError(f"codesign.warm_start = {str(path)!r} is not a codesign.json ({exc}); give the file "
+                          "synthesis design wrote, or remove the key") from None
+    if not 0 <= point.mechanism < n_mechanisms:
+        raise DesignError(f"codesign.warm_start = {str(path)!r} is for mechanism {point.mechanism + 1}, but the poses "
+                          f"give {n_mechanisms}; remove the key or give another file")
+    return point
+
+
+# -----------------------------------------------------------------------------
+# the run
+# -----------------------------------------------------------------------------
 def run_design(source=None, out_dir="out", *, progress: bool = True, stream=None):
     """Run a design file (path, mapping, or None for the bundled seed-002 example) into ``out_dir``.
 
@@ -149,67 +379,57 @@ def run_design(source=None, out_dir="out", *, progress: bool = True, stream=None
 
 
 def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> DesignResult:
-    from ..motion import default_scene, evaluate, fixed_requirements, linear_law_curve, replay, tune
-    from ..spatial2r import synthesize
+    from ..motion import evaluate, replay
     from ..urdf import mechanism_urdf
 
     t_start = time.perf_counter()
-    prog = Progress(10, stream=stream, enabled=progress)
+    prog = Progress(11, stream=stream, enabled=progress)
     notes: list[str] = []
     with prog.step("design file"):
         spec = load_design(source)
     with prog.step(f"synthesis of the spatial 2R mechanisms ({spec.synthesis['method']} homotopy)"):
-        res = synthesize(spec.poses, seed=spec.synthesis["seed"], method=spec.synthesis["method"])
-        n = len(res.mechanisms)
-        k = spec.synthesis["mechanism"]
-        if n == 0:
-            raise DesignError("synthesis.mechanism: no real mechanism reaches these three poses; change the poses")
-        if k > n:
-            raise DesignError(f"synthesis.mechanism = {k} does not exist: the poses give {n} mechanism"
-                              f"{'s' if n != 1 else ''}; choose 1..{n}")
-        sm = res.mechanisms[k - 1]
+        res = synthesis_stage(spec)
+    k_file = spec.synthesis["mechanism"] - 1
+    with prog.step("plane N, displacement curve, requirements, tuning" if spec.tuning["enabled"] else
+                   "plane N, linear-law curve, requirements (tuning off)"):
+        own = motion_stage(spec, res, k_file, progress=prog)
+        if own.tuning is not None and own.tuning.message:
+            notes.append(f"tuning: {own.tuning.message}")
+    cd = None
+    co_on = bool(spec.codesign and spec.codesign["enabled"]) and spec.gears["enabled"]
+    with prog.step("co-design of the curve and the gear train" if co_on else "co-design (off)"):
+        if co_on:
+            cd = codesign_stage(spec, res, own, prog)
+            r = cd.result
+            if not r.feasible:
+                notes.append(f"co-design: {r.message}")
+    if cd is not None:
+        point = cd.result.point
+        k = point.mechanism
+        sm = res.mechanisms[k]
         m = sm.mechanism
-    with prog.step("plane N, displacement curve, requirements before tuning"):
-        d_spec = spec.synthesis["plane_n_mm"]
-        d = m.plane_n_through_tip() if d_spec == "tip" else float(d_spec)
-        try:
-            plane = m.plane_n(d)
-        except MechanismError as exc:
-            raise DesignError(f"synthesis.plane_n_mm = {_short(d_spec)}: {exc}") from None
-        d_tip = m.plane_n_through_tip()
-        win = spec.synthesis["plane_n_window_mm"]
-        if abs(d - d_tip) > win:
-            raise DesignError(f"synthesis.plane_n_mm = {d:g} puts plane N {d - d_tip:+.1f} mm from the tip at pose 1, "
-                              f"outside the +-{win:g} mm window (seed 002 §4.1); give a distance in "
-                              f"[{d_tip - win:.1f}, {d_tip + win:.1f}], \"tip\", or widen "
-                              "synthesis.plane_n_window_mm")
-        curve0 = linear_law_curve(sm.joint_angles)
-        sc = spec.scene
-        scene = default_scene(m.T1, pot_depth=sc["pot_depth_mm"], box_offset=sc["box_offset_mm"])
-        criteria = spec.criteria()
-        opts = spec.tuning_options(d)
-        traj0 = replay(m, curve0, spec.motion["samples"], second_arm=spec.motion["second_arm"], root_distance=d)
-        table0 = evaluate(traj0, scene, criteria)
-        fixed = fixed_requirements(table0, scene, curve0)
-        _refuse_unreachable(table0, spec, only=fixed, why="fixed by the key poses, so no curve can change it")
-    tuning = None
-    with prog.step("tuning the nine free nodes" if spec.tuning["enabled"] else "linear-law curve (tuning off)"):
-        if spec.tuning["enabled"]:
-            with prog.ticking(f"SLSQP, {opts.n_starts} start{'s' if opts.n_starts != 1 else ''}, "
-                              f"{opts.samples} samples/turn"):
-                tuning = tune(m, curve0, scene, criteria, opts)
-            curve = tuning.after.curve
-            if tuning.message:
-                notes.append(f"tuning: {tuning.message}")
-        else:
-            curve = curve0
-        traj = replay(m, curve, spec.motion["samples"], second_arm=spec.motion["second_arm"], root_distance=d)
+        d = point.plane_n
+        curve = point.curve()
+        scene, criteria = own.scene, own.criteria
+        if k != k_file:
+            from ..motion import default_scene
+
+            sc = spec.scene
+            scene = default_scene(m.T1, pot_depth=sc["pot_depth_mm"], box_offset=sc["box_offset_mm"])
+        mo = spec.motion
+        traj = replay(m, curve, mo["samples"], second_arm=mo["second_arm"], root_distance=d)
         table = evaluate(traj, scene, criteria)
-        if tuning is not None:
-            _refuse_unreachable(table, spec, only=None, why="still failing after tuning the curve")
-        else:
-            _refuse_unreachable(table, spec, only=None, why="failing with the linear-law curve",
-                                extra="set tuning.enabled = true")
+        plane = m.plane_n(d)
+        gear_opts = point.gear_options(spec.gear_options(d))
+        motion_for_result = own if k == k_file else motion_stage(
+            dataclasses.replace(spec, tuning={**spec.tuning, "enabled": False}), res, k, refuse=False)
+    else:
+        k, sm = k_file, res.mechanisms[k_file]
+        m = sm.mechanism
+        d, curve, scene, criteria = own.plane_n, own.curve, own.scene, own.criteria
+        traj, table, plane = own.traj, own.table, own.plane
+        gear_opts = spec.gear_options(d)
+        motion_for_result = own
     stage = None
     dyn = None
     dyn_on = bool(spec.dynamics and spec.dynamics["enabled"])
@@ -217,7 +437,7 @@ def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> 
                     "gear train (off)") + ("; dynamics and strength" if dyn_on else "")):
         if spec.gears["enabled"]:
             try:
-                stage, gnotes = _gear_stage(sm, curve, spec, d, prog)
+                stage, gnotes = gear_stage(spec, sm, curve, gear_opts, prog)
             except GearError as exc:
                 raise DesignError(f"gears: {exc}; change the [gears] options (split, apex_offset_mm, "
                                   "gear_top_mm, module_min_mm)") from None
@@ -235,8 +455,14 @@ def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> 
     with prog.step("figures (matplotlib)"):
         from ..viz.figures import design_figures, save_figure
 
-        if tuning is not None:
-            trajs, before = [("linear law (before tuning)", traj0), ("tuned", traj)], curve0
+        ms = motion_for_result
+        if cd is not None:
+            trajs = [("linear law", ms.traj0)] + ([("tuned for the requirements (sequential)", cd.sequential_motion.traj)]
+                                                  if k == k_file and cd.sequential_motion.tuning is not None else [])
+            trajs.append(("co-designed with the gears", traj))
+            before = ms.curve0
+        elif ms.tuning is not None:
+            trajs, before = [("linear law (before tuning)", ms.traj0), ("tuned", traj)], ms.curve0
         else:
             trajs, before = traj, None
         figs = design_figures(trajs, curve, before=before, scene=scene, split=stage.split if stage else None,
@@ -249,9 +475,13 @@ def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> 
             if stage.toothed is not None:
                 figs["gear_planar_teeth"] = gf.plot_planar_pair(stage.toothed)
             figs["gear_nonconical_3d"] = gf.plot_spherical_pair(stage.bevel)
-            if stage.design is not None and hasattr(gf, "plot_gear_box"):
+            if stage.design is not None:
                 figs["gear_box"] = gf.plot_gear_box(stage.design)
                 figs["gear_train_vs_curve"] = gf.plot_train_vs_curve(stage.design)
+        if cd is not None:
+            from ..viz.codesign_figures import codesign_figures
+
+            figs.update(codesign_figures(cd, stage))
         for stem, fig in prog.bar(figs.items(), "figures", total=len(figs)):
             paths = save_figure(fig, tmp / stem, spec.output["figures"])
             fig_files[stem] = [p.name for p in paths]
@@ -260,36 +490,48 @@ def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> 
         if spec.output["scene"]:
             from ..viz.scene import build_scene
 
-            sc3 = build_scene(m, curve, plane_n=d, key_poses=spec.poses, scene=scene, ground_y=sc["ground_y_mm"],
-                              train=stage.train if stage else None, frames=sc["frames"], fps=sc["fps"],
-                              samples=spec.motion["samples"])
+            sc3 = build_scene(m, curve, plane_n=d, key_poses=spec.poses, scene=scene,
+                              ground_y=spec.scene["ground_y_mm"], train=stage.train if stage else None,
+                              frames=spec.scene["frames"], fps=spec.scene["fps"], samples=spec.motion["samples"])
             files.append(sc3.save_html(tmp / "scene.html"))
     with prog.step("URDF and gear files (CSV, DXF, STL)"):
         if spec.output["urdf"]:
             text = mechanism_urdf(m, d, name="wpst_design",
-                                  note=f"exported by: synthesis design {spec.source}, mechanism {k}, plane-n {d!r}")
+                                  note=f"exported by: synthesis design {spec.source}, mechanism {k + 1}, plane-n {d!r}")
             files.append(_write_text(tmp / "mechanism.urdf", text))
         if stage is not None:
             files += _write_gear_files(tmp, stage, spec.gears)
+        if cd is not None:
+            files.append(_write_text(tmp / "codesign.json", json.dumps(_jsonable_codesign(cd), indent=2) + "\n"))
     repro: list[dict] = []
     with prog.step("reproduction of seed 002" if spec.compare_with == "seed002" else "reproduction (not asked)"):
         if spec.compare_with == "seed002":
-            repro = seed002_reproduction(res, index=k - 1, tuning=tuning, stage=stage)
+            repro = seed002_reproduction(res, index=k_file, tuning=own.tuning,
+                                         stage=cd.sequential if cd is not None else stage)
     with prog.step("result.json and report.html"):
-        result = DesignResult(spec=spec, synthesis=res, index=k - 1, plane_n=d, plane=plane, scene=scene,
-                              criteria=criteria, curve_before=curve0, curve=curve, table_before=table0, table=table,
-                              fixed=tuple(fixed), tuning=tuning, gears=stage, trajectory=traj,
-                              reproduction=tuple(repro), out_dir=out,
+        result = DesignResult(spec=spec, synthesis=res, index=k, plane_n=d, plane=plane, scene=scene,
+                              criteria=criteria, curve_before=motion_for_result.curve0, curve=curve,
+                              table_before=motion_for_result.table0, table=table,
+                              fixed=tuple(motion_for_result.fixed), tuning=own.tuning if k == k_file else None,
+                              gears=stage, trajectory=traj, reproduction=tuple(repro), out_dir=out,
                               files=tuple(out / Path(f).name for f in files) + (out / "result.json",
                                                                                 out / "report.html"),
-                              notes=tuple(notes),
-                              timings=dict(prog.timings), elapsed_s=time.perf_counter() - t_start, dynamics=dyn)
+                              notes=tuple(notes), timings=dict(prog.timings),
+                              elapsed_s=time.perf_counter() - t_start, dynamics=dyn, codesign=cd)
         doc = result.as_dict()
         _write_text(tmp / "result.json", json.dumps(doc, indent=2) + "\n")
         from ..viz.report import report_html
 
         _write_text(tmp / "report.html", report_html(doc, fig_files))
     return result
+
+
+def _jsonable_codesign(cd: CodesignStage) -> dict:
+    """``codesign.json``: the chosen point (a warm start for ``[codesign] warm_start``) and how it was found."""
+    from .outputs import _jsonable
+
+    return _jsonable({"about": "synthesis design: the co-designed point; give this file as [codesign] warm_start "
+                               "to start a run from it", **cd.result.as_dict()})
 
 
 def _refuse_unreachable(table, spec: DesignSpec, *, only, why: str, extra: str = "") -> None:
@@ -322,3 +564,7 @@ def _refuse_unreachable(table, spec: DesignSpec, *, only, why: str, extra: str =
         f"{key} = {_short(current)}: {r.name} is {d['value']:.4g} {r.unit} (bound {d['bound']}), {why}; "
         + (f"{extra}, " if extra else "")
         + f"{fix}, add \"{r.name}\" to requirements.waive, or change the key poses{also}")
+
+
+__all__ = ["GearStage", "MotionStage", "CodesignStage", "synthesis_stage", "motion_stage", "gear_stage",
+           "codesign_stage", "run_design"]

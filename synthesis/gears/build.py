@@ -194,6 +194,16 @@ class GearTrainDesign:
         return self.train.placement
 
     @property
+    def planar_profile_shift(self) -> tuple[float, float]:
+        """(sun, gear I) profile shifts (coefficients of m; a V-zero pair)."""
+        return (float(self.options.planar_shift), -float(self.options.planar_shift))
+
+    @property
+    def bevel_profile_shift(self) -> tuple[float, float]:
+        """(gear II, planet) profile shifts (coefficients of m; a V-zero pair)."""
+        return (float(self.options.bevel_shift), -float(self.options.bevel_shift))
+
+    @property
     def passed(self) -> bool:
         return all(c.passed for c in self.checks)
 
