@@ -9,7 +9,11 @@ toolkit exits 1; output files are written atomically by the API.
     synthesis equations                            print equations (4)-(9)
     synthesis rsm FILE.csv --response R --factors A B ...   response surface (seeds 001/003)
     synthesis design [FILE.toml] --out DIR         the whole pipeline from one design file
-    synthesis sweep FILE.toml --n N --out DIR [--workers K]   rank designs over pose tolerance boxes
+    synthesis sweep FILE.toml --n N --out DIR [--workers K] [--resume]   rank designs over pose tolerance boxes
+
+SIGTERM and SIGHUP are handled like Ctrl-C (the partial output is removed, one line, exit
+status 128 + the signal's number); a failure to write an output (full disk, read-only file
+system, permission denied) is one line naming the file and the cause, exit status 1.
 """
 from __future__ import annotations
 
@@ -20,7 +24,8 @@ import os
 import sys
 import time
 
-from .errors import InputError, SynthesisError
+from .atomic import signals_as_exceptions
+from .errors import InputError, Interrupted, SynthesisError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -274,7 +279,7 @@ def _add_design_parser(sub) -> None:
 def _cmd_sweep(args) -> int:
     from dataclasses import replace
 
-    from .sweep import read_sweep, sweep, write_table
+    from .sweep import process_pool, read_sweep, run_sweep
 
     spec = read_sweep(args.file)
     if args.n is not None:
@@ -285,14 +290,19 @@ def _cmd_sweep(args) -> int:
         spec = replace(spec, seed=args.seed)
     if args.workers < 1:
         raise InputError(f"--workers {args.workers}: give at least 1 worker process")
+    if args.checkpoint_every < 1:
+        raise InputError(f"--checkpoint-every {args.checkpoint_every}: give at least 1 sample per checkpoint part")
+    kw = dict(progress=not args.quiet, resume=args.resume, checkpoint_every=args.checkpoint_every)
     if args.workers == 1:
-        table = sweep(spec, progress=not args.quiet)
+        table, csv, parquet, ck = run_sweep(spec, args.out, **kw)
     else:
-        from concurrent.futures import ProcessPoolExecutor
-
-        with ProcessPoolExecutor(args.workers) as ex:
-            table = sweep(spec, executor=ex, progress=not args.quiet)
-    csv, parquet = write_table(table, args.out)
+        ex = process_pool(args.workers)
+        try:
+            table, csv, parquet, ck = run_sweep(spec, args.out, executor=ex, **kw)
+        finally:
+            ex.shutdown(wait=True, cancel_futures=True)
+    for note in ck.notes:
+        print(f"synthesis: note: {note}", file=sys.stderr)
     feasible = int(table["feasible"].sum()) if "feasible" in table else 0
     print(f"{spec.n} pose triples, {len(table)} mechanisms, {feasible} feasible; best min_margin "
           f"{table['min_margin'].iloc[0]:.4f}; wrote {csv} and {parquet}")
@@ -308,13 +318,19 @@ def _add_sweep_parser(sub) -> None:
         help="sample key poses inside tolerance boxes, synthesize each, rank the mechanisms",
         description="Draw pose triples inside the tolerance boxes of FILE.toml (Sobol or Latin hypercube), "
         "synthesize each with the certified fast solver, evaluate constraints and requirement margins, "
-        "and write the ranked table to DIR/sweep.csv and DIR/sweep.parquet.",
+        "and write the ranked table to DIR/sweep.csv and DIR/sweep.parquet. Finished samples are checkpointed in "
+        "DIR/.sweep-checkpoint until the table is written; --resume continues a sweep that was stopped.",
     )
     p.add_argument("file", metavar="FILE.toml", help="sweep file (format in README)")
     p.add_argument("--n", type=int, default=None, metavar="N", help="number of pose triples (overrides the file)")
     p.add_argument("--out", metavar="DIR", required=True, help="output directory")
     p.add_argument("--seed", type=int, default=None, help="sampler seed (overrides the file)")
     p.add_argument("--workers", type=int, default=1, metavar="K", help="worker processes (default 1: in this process)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the unfinished sweep checkpointed in DIR/.sweep-checkpoint (same file, --n and "
+                        "--seed); the table is the one an uninterrupted run writes")
+    p.add_argument("--checkpoint-every", type=int, default=16, metavar="K", dest="checkpoint_every",
+                   help="samples per checkpoint part file (default 16; a part is also written every 30 s)")
     p.add_argument("--top", type=int, default=10, metavar="K", help="rows of the ranked table to print")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
@@ -334,18 +350,35 @@ def main(argv=None) -> int:
         from .homotopy.performance import tune_allocator
 
         tune_allocator()
-        return int(args.func(args) or 0)
+        with signals_as_exceptions():
+            return int(args.func(args) or 0)
     except InputError as exc:
-        print(f"synthesis: error: {exc}", file=sys.stderr)
+        print(f"synthesis: error: {_line(exc)}", file=sys.stderr)
         return 2
     except SynthesisError as exc:
-        print(f"synthesis: failed: {exc}", file=sys.stderr)
+        print(f"synthesis: failed: {_line(exc)}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("synthesis: interrupted", file=sys.stderr)
+    except Interrupted as exc:
+        print(f"synthesis: {_line(exc)}", file=sys.stderr)
+        return exc.exit_status
+    except KeyboardInterrupt as exc:
+        print(f"synthesis: {_line(exc) or 'interrupted'}", file=sys.stderr)
         return 130
     except BrokenPipeError:  # pragma: no cover - e.g. piped into head
         return 0
+    except OSError as exc:
+        if exc.filename is None:
+            raise
+        from .atomic import output_error
+
+        print(f"synthesis: failed: {output_error(exc.filename, exc)}", file=sys.stderr)
+        return 1
+
+
+def _line(exc: BaseException) -> str:
+    """The message of ``exc`` and its notes, on one line."""
+    parts = [str(exc).strip()] + [str(n).strip() for n in getattr(exc, "__notes__", ()) or ()]
+    return "; ".join(" ".join(p.split()) for p in parts if p)
 
 
 if __name__ == "__main__":  # pragma: no cover

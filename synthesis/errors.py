@@ -38,6 +38,56 @@ class DesignError(InputError):
     """A design file has an unknown key, a wrong type or an impossible value."""
 
 
+class OutputError(SynthesisError):
+    """An output could not be written (disk full, read-only file system, permission denied, ...).
+
+    The message names the file and the cause (for a full disk, the free space left);
+    ``path`` is that file and ``errno`` the operating system's error number. Nothing
+    was left half-written: the temporary file was removed and the target is untouched.
+    """
+
+    def __init__(self, message: str, *, path=None, errno: int | None = None):
+        super().__init__(message)
+        self.path = path
+        self.errno = errno
+
+
+class ConcurrentRunError(SynthesisError):
+    """Another run of the toolkit is using (or has just published into) the same output."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """A signal (SIGINT, SIGTERM, SIGHUP) stopped the run.
+
+    A :class:`KeyboardInterrupt`, so that every clean-up written for Ctrl-C runs for
+    SIGTERM and SIGHUP too; the command exits with ``128 + signum``.
+    """
+
+    def __init__(self, signum: int):
+        import signal
+
+        self.signum = int(signum)
+        try:
+            name = signal.Signals(self.signum).name
+        except ValueError:  # pragma: no cover - not a known signal
+            name = f"signal {self.signum}"
+        self.signame = name
+        super().__init__(f"interrupted by {name}")
+
+    @property
+    def exit_status(self) -> int:
+        return 128 + self.signum
+
+
+def add_note(exc: BaseException, note: str) -> None:
+    """Attach ``note`` to ``exc`` (``BaseException.add_note`` of Python 3.11, also on 3.10)."""
+    notes = getattr(exc, "__notes__", None)
+    if not isinstance(notes, list):
+        notes = []
+        exc.__notes__ = notes
+    notes.append(note)
+
+
 __all__ = [
     "SynthesisError",
     "InputError",
@@ -47,4 +97,8 @@ __all__ = [
     "MechanismError",
     "GearError",
     "DesignError",
+    "OutputError",
+    "ConcurrentRunError",
+    "Interrupted",
+    "add_note",
 ]

@@ -25,14 +25,20 @@ True
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import queue
+import shutil
+import time
 import warnings
+from contextlib import closing, contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .errors import DesignError
+from .errors import DesignError, InputError, add_note
 
 OFFSETS = ("dx", "dy", "dz", "rx", "ry", "rz")
 CONSTRAINTS = ("L1", "L2", "La", "Lb", "alpha_deg", "install_height")
@@ -293,34 +299,289 @@ def evaluate_sample(task: tuple) -> list[dict]:
     return rows
 
 
-def sweep(spec: SweepSpec, *, executor=None, progress: bool = True):
+def _plain(value):
+    """JSON's view of a value (numpy scalars as Python numbers), for rows that read back exactly."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"a sweep row holds {type(value).__name__!r}, which a checkpoint cannot store")
+
+
+def _rows_json(rows: list[dict]) -> str:
+    return json.dumps(rows, default=_plain, allow_nan=True, separators=(",", ":"))
+
+
+def _results(todo, offs, spec, executor):
+    """``(sample, rows)`` of the samples ``todo`` as they finish (in order when ``executor`` is None).
+
+    Futures report through ``add_done_callback``, which ``concurrent.futures`` and Dask both
+    have; the ones not yet finished are cancelled when the caller stops early (an interrupt)."""
+    if executor is None:
+        for i in todo:
+            yield i, evaluate_sample((i, offs[i], spec))
+        return
+    done: queue.Queue = queue.Queue()
+    futures = []
+    try:
+        for i in todo:
+            f = executor.submit(evaluate_sample, (i, offs[i], spec))
+            f.add_done_callback(lambda fut, i=i: done.put((i, fut)))
+            futures.append(f)
+        for _ in futures:
+            i, f = done.get()
+            yield i, f.result()
+    finally:
+        for f in futures:
+            if not f.done():
+                f.cancel()
+
+
+def sweep(spec: SweepSpec, *, executor=None, progress: bool = True, checkpoint: "Checkpoint | None" = None,
+          resume: bool = False, checkpoint_every: int = 16):
     """Run the sweep and return a ``pandas.DataFrame`` ranked by ``min_margin``.
 
-    ``executor``: any object with ``submit(fn, arg)`` returning futures with
-    ``result()`` — ``concurrent.futures`` executors and a Dask ``distributed.Client``
-    both qualify; None runs in this process. Results are gathered in sample order, so
-    the table does not depend on where the samples ran.
+    ``executor``: any object with ``submit(fn, arg)`` returning futures with ``result()`` and
+    ``add_done_callback`` — ``concurrent.futures`` executors and a Dask ``distributed.Client``
+    both qualify; None runs in this process. The table is assembled in sample order, so it does
+    not depend on where or in which order the samples ran (nor on a worker that died and whose
+    samples Dask ran again elsewhere).
+
+    ``checkpoint`` (a locked :class:`Checkpoint`): the finished samples are saved to it, a part
+    file every ``checkpoint_every`` samples (and at least every 30 s, and on an interrupt);
+    with ``resume`` the samples it holds are not run again.
     """
     import pandas as pd
 
+    if isinstance(checkpoint_every, bool) or not isinstance(checkpoint_every, int) or checkpoint_every < 1:
+        raise InputError(f"checkpoint_every = {checkpoint_every!r}: give a whole number of samples, at least 1")
     offs = samples(spec)
-    tasks = [(i, offs[i], spec) for i in range(spec.n)]
-    bar = _bar(spec.n, progress)
-    rows: list[dict] = []
-    if executor is None:
-        for t in tasks:
-            rows += evaluate_sample(t)
-            bar.update(1)
-    else:
-        futures = [executor.submit(evaluate_sample, t) for t in tasks]
-        for f in futures:
-            rows += f.result()
-            bar.update(1)
-    bar.close()
-    df = pd.DataFrame(rows)
+    done: dict[int, list[dict]] = {} if checkpoint is None else checkpoint.load(resume=resume)
+    todo = [i for i in range(spec.n) if i not in done]
+    bar = _bar(spec.n, progress, initial=len(done))
+    pending: dict[int, list[dict]] = {}
+    last = time.monotonic()
+    try:
+        with closing(_results(todo, offs, spec, executor)) as results:
+            for i, rows in results:
+                done[i] = pending[i] = json.loads(_rows_json(rows))
+                bar.update(1)
+                if checkpoint is not None and (len(pending) >= checkpoint_every or time.monotonic() - last > 30.0):
+                    checkpoint.save(pending)
+                    pending, last = {}, time.monotonic()
+    except BaseException:
+        if checkpoint is not None and pending:
+            try:
+                checkpoint.save(pending)  # what finished is kept, whatever stopped the rest
+            except Exception:  # noqa: BLE001 - e.g. the disk that is full; the first error is the one to report
+                pass
+        raise
+    finally:
+        bar.close()
+    if checkpoint is not None and pending:
+        checkpoint.save(pending)
+    df = pd.DataFrame([r for i in range(spec.n) for r in done[i]])
     df = df.sort_values(["min_margin", "sample", "mechanism"], ascending=[False, True, True], kind="mergesort")
     df.insert(0, "rank", np.arange(1, len(df) + 1))
     return df.reset_index(drop=True)
+
+
+# -- checkpoints --------------------------------------------------------------------------------
+#: Where ``synthesis sweep --out DIR`` keeps the finished samples until the table is written.
+CHECKPOINT_DIR = ".sweep-checkpoint"
+_META_KEY = b"synthesis.sweep"
+
+
+def spec_fingerprint(spec: SweepSpec) -> dict:
+    """Everything that decides a sweep's table (and the toolkit's version), as plain data."""
+    from . import __version__
+
+    return {"synthesis": __version__, "poses": [np.asarray(T, dtype=float).tolist() for T in spec.poses],
+            "names": list(spec.names), "tolerance": [{k: list(v) for k, v in sorted(t.items())} for t in spec.tolerance],
+            "n": spec.n, "sampler": spec.sampler, "seed": spec.seed,
+            "constraints": {k: list(v) for k, v in sorted(spec.constraints.items())}, "plane_n": spec.plane_n,
+            "requirements": spec.requirements, "tune": spec.tune, "waive": list(spec.waive)}
+
+
+def spec_hash(spec: SweepSpec) -> str:
+    """A short hash of :func:`spec_fingerprint`: equal hashes, equal tables."""
+    text = json.dumps(spec_fingerprint(spec), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _difference(there: dict, here: dict) -> str:
+    for key in here:
+        if there.get(key) != here[key]:
+            if key in ("poses", "tolerance", "constraints", "names"):
+                return f"its {key} differ"
+            return f"{key} = {there.get(key)!r} there, {here[key]!r} here"
+    return "its spec differs"
+
+
+class Checkpoint:
+    """The finished samples of one sweep: a directory of Parquet part files.
+
+    Each part (``part-NNNNNN.parquet``, written atomically and fsync'ed) holds one row per
+    finished sample — its index and its table rows as exact JSON — and, in the file's
+    metadata, the :func:`spec_hash` and :func:`spec_fingerprint` of the sweep, so that a
+    checkpoint of another sweep is never mistaken for this one's. Use it inside
+    :meth:`locked` (one sweep at a time per checkpoint).
+    """
+
+    def __init__(self, directory, spec: SweepSpec):
+        self.directory = Path(directory)
+        self.spec = spec
+        self.fingerprint = spec_fingerprint(spec)
+        self.hash = spec_hash(spec)
+        self.saved: set[int] = set()
+        self.notes: list[str] = []
+        self._seq = 0
+
+    @contextmanager
+    def locked(self):
+        """Hold the checkpoint for one sweep (:class:`~synthesis.errors.ConcurrentRunError` if
+        another holds it); an empty checkpoint directory is removed on the way out."""
+        from .atomic import locked_directory
+
+        with locked_directory(self.directory, blocking=False, what="sweep"):
+            try:
+                yield self
+            finally:
+                try:
+                    self.directory.rmdir()  # only when nothing was saved
+                except OSError:
+                    pass
+
+    def _parts(self) -> list[Path]:
+        return sorted(self.directory.glob("part-*.parquet"))
+
+    def load(self, *, resume: bool) -> dict[int, list[dict]]:
+        """The samples already finished (``resume``); refuses a checkpoint it must not reuse or drop."""
+        import pyarrow.parquet as pq
+
+        from .atomic import remove_stale_temps
+
+        remove_stale_temps(self.directory)
+        found: dict[int, list[dict]] = {}
+        other = None
+        for part in self._parts():
+            try:
+                table = pq.read_table(part)
+                meta = json.loads((table.schema.metadata or {})[_META_KEY])
+                samples_, rows = table.column("sample").to_pylist(), table.column("rows").to_pylist()
+            except Exception:  # noqa: BLE001 - unreadable: not one of ours, or damaged; its samples run again
+                self.notes.append(f"ignored the unreadable checkpoint part {part.name}")
+                part.unlink()
+                continue
+            number = part.stem.split("-")[-1]
+            if number.isdigit():
+                self._seq = max(self._seq, int(number) + 1)
+            if meta.get("spec_hash") != self.hash:
+                other = meta
+                continue
+            for i, r in zip(samples_, rows):
+                found.setdefault(int(i), json.loads(r))
+        where = str(self.directory)
+        if other is not None:
+            why = _difference(other.get("spec", {}), self.fingerprint)
+            raise InputError(f"{where!r} holds the checkpoint of a different sweep ({why}); delete it to start "
+                             "again, or give another --out")
+        if found and not resume:
+            raise InputError(f"{where!r} holds the checkpoint of this sweep, unfinished ({len(found)} of "
+                             f"{self.spec.n} samples done); add --resume to continue it, or delete it to start again")
+        self.saved = set(found)
+        return {i: r for i, r in found.items() if 0 <= i < self.spec.n}
+
+    def save(self, batch: dict[int, list[dict]]) -> Path:
+        """Write one part file with the samples of ``batch`` (atomically, durably)."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        from .atomic import write_atomic
+
+        keys = sorted(batch)
+        meta = json.dumps({"spec_hash": self.hash, "spec": self.fingerprint, "n": self.spec.n})
+        table = pa.table({"sample": pa.array(keys, type=pa.int64()),
+                          "rows": pa.array([_rows_json(batch[i]) for i in keys], type=pa.string())})
+        table = table.replace_schema_metadata({_META_KEY: meta.encode()})
+        path = self.directory / f"part-{self._seq:06d}.parquet"
+        write_atomic(path, lambda p: pq.write_table(table, p), make_dirs=False, durable=True)
+        self._seq += 1
+        self.saved.update(keys)
+        return path
+
+    def remove(self) -> None:
+        """Delete the checkpoint (once the table it built is written)."""
+        for part in self._parts():
+            part.unlink()
+        shutil.rmtree(self.directory, ignore_errors=True)
+
+
+def run_sweep(spec: SweepSpec, out_dir, *, executor=None, progress: bool = True, resume: bool = False,
+              checkpoint_every: int = 16):
+    """:func:`sweep` checkpointed into ``out_dir`` (``synthesis sweep --out DIR [--resume]``).
+
+    Finished samples go to ``DIR/.sweep-checkpoint`` as they finish; the table is written to
+    ``DIR/sweep.csv`` and ``DIR/sweep.parquet`` (each atomically), then the checkpoint is
+    removed. A run stopped at any point — an interrupt, a full disk, SIGKILL — keeps what was
+    checkpointed; ``resume`` continues from it, and the table is the one an uninterrupted run
+    writes. Returns ``(table, csv_path, parquet_path, checkpoint)``.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {str(out)!r} exists and is not a directory; give a directory for the outputs")
+    created = not out.exists()
+    ck = Checkpoint(out / CHECKPOINT_DIR, spec)
+    try:
+        with ck.locked():
+            try:
+                table = sweep(spec, executor=executor, progress=progress, checkpoint=ck, resume=resume,
+                              checkpoint_every=checkpoint_every)
+                csv, parquet = write_table(table, out)
+            except BaseException as exc:
+                if ck.saved:
+                    add_note(exc, f"{len(ck.saved)} of {spec.n} samples are checkpointed in "
+                                  f"{str(ck.directory)!r}; run again with --resume to continue")
+                raise
+            ck.remove()
+    except BaseException:
+        if created:
+            try:
+                out.rmdir()  # only when the run left it empty
+            except OSError:
+                pass
+        raise
+    return table, csv, parquet, ck
+
+
+def process_pool(workers: int):
+    """A ``ProcessPoolExecutor`` for the command line: workers started afresh (``spawn``: no
+    inherited locks or files), deaf to the terminal's signals (the command handles them and
+    cancels what has not started), and gone within a second when the command's process dies
+    (a SIGKILL leaves no orphan)."""
+    import multiprocessing as mp
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    return ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_worker_start,
+                               initargs=(os.getpid(),))
+
+
+def _worker_start(parent: int) -> None:
+    import signal
+    import threading
+
+    from .atomic import SIGNALS
+
+    for s in SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True, name="exit-with-parent").start()
+
+
+def _exit_with_parent(parent: int) -> None:  # pragma: no cover - runs in a worker
+    import os
+
+    while os.getppid() == parent:
+        time.sleep(0.5)
+    os._exit(1)
 
 
 class _NoBar:
@@ -331,7 +592,7 @@ class _NoBar:
         pass
 
 
-def _bar(total: int, progress: bool):
+def _bar(total: int, progress: bool, initial: int = 0):
     if not progress:
         return _NoBar()
     try:
@@ -340,20 +601,18 @@ def _bar(total: int, progress: bool):
         return _NoBar()
     import sys
 
-    return tqdm(total=total, desc="sweep", unit="triple", file=sys.stderr)
+    return tqdm(total=total, initial=initial, desc="sweep", unit="triple", file=sys.stderr)
 
 
 def write_table(df, out_dir: str | Path) -> tuple[Path, Path]:
-    """Write ``sweep.csv`` and ``sweep.parquet`` into out_dir, each atomically."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    from .atomic import write_atomic
+    """Write ``sweep.csv`` and ``sweep.parquet`` into out_dir atomically: both or neither."""
+    from .atomic import write_atomic_many
 
-    paths = [
-        write_atomic(out / "sweep.csv", lambda p: df.to_csv(p, index=False)),
-        write_atomic(out / "sweep.parquet", lambda p: df.to_parquet(p, index=False)),
-    ]
-    return paths[0], paths[1]
+    csv, parquet = write_atomic_many([(Path(out_dir) / "sweep.csv", lambda p: df.to_csv(p, index=False)),
+                                      (Path(out_dir) / "sweep.parquet", lambda p: df.to_parquet(p, index=False))])
+    return csv, parquet
 
 
-__all__ = ["SweepSpec", "read_sweep", "samples", "perturbed_poses", "evaluate_sample", "sweep", "write_table", "OFFSETS", "CONSTRAINTS"]
+__all__ = ["SweepSpec", "read_sweep", "samples", "perturbed_poses", "evaluate_sample", "sweep", "write_table",
+           "run_sweep", "Checkpoint", "CHECKPOINT_DIR", "spec_fingerprint", "spec_hash", "process_pool", "OFFSETS",
+           "CONSTRAINTS"]

@@ -321,14 +321,11 @@ def check_writable(path) -> Path:
 
 
 def write_text_atomic(path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically, after :func:`check_writable`."""
+    """Write ``text`` to ``path`` atomically, after :func:`check_writable` (a failure while writing,
+    such as a full disk, is an :class:`~synthesis.errors.OutputError` naming the file and the cause)."""
     from .atomic import write_text
 
-    p = check_writable(path)
-    try:
-        return write_text(p, text, make_dirs=False)
-    except OSError as exc:
-        raise InputError(f"cannot write the URDF to {str(p)!r}: {exc.strerror or exc}; choose a writable path") from None
+    return write_text(check_writable(path), text, make_dirs=False)
 
 
 def write_urdf(path, mechanism: Mechanism, plane_n: float | None = None, **kwargs) -> PlaneN:

@@ -13,7 +13,7 @@ import trimesh
 import yourdfpy
 
 from synthesis.analysis import load_model, q_from_angles, tip_poses
-from synthesis.errors import InputError, MechanismError
+from synthesis.errors import InputError, MechanismError, OutputError
 from synthesis.poses import read_poses
 from synthesis.spatial2r import Mechanism, random_mechanism, synthesize
 from synthesis.urdf import (
@@ -248,7 +248,7 @@ def test_failed_rename_leaves_nothing(tmp_path, monkeypatch):
         raise PermissionError(13, "Permission denied")
 
     monkeypatch.setattr(os, "replace", boom)
-    with pytest.raises(InputError, match="cannot write the URDF") as exc:
+    with pytest.raises(OutputError, match="cannot write .*r.urdf.*permission denied") as exc:
         write_urdf(tmp_path / "r.urdf", m)
     assert "\n" not in str(exc.value)
     assert os.listdir(tmp_path) == []

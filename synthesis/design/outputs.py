@@ -2,25 +2,28 @@
 partial output directory that is published only when the whole run succeeded.
 
 Nothing is written half: every output goes into a hidden temporary directory next to
-``DIR`` (``.DIR.partial-*``), which is renamed to ``DIR`` at the end (or, when ``DIR``
-already exists, whose files are moved into it one by one with ``os.replace``, the report
-last); an error or an interrupt removes the temporary directory and leaves ``DIR`` as
-it was.
+``DIR`` (``.DIR.partial-PID-*``, locked by its run), which is renamed to ``DIR`` at the end
+(or, when ``DIR`` already exists, whose files are moved into it one by one with
+``os.replace``, the report last); an error, an interrupt or a signal removes the
+temporary directory and leaves ``DIR`` as it was. The next run into ``DIR`` removes the
+partial directory of a run killed by SIGKILL; of two runs at once into one ``DIR``, the
+first to finish publishes and the other says so (:func:`_staged_output`).
 """
 from __future__ import annotations
 
 import json
 import math
 import os
-import shutil
 import tempfile
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..errors import DesignError
+from ..atomic import PartialDir, deferred_signals, locked_directory, output_error, publish_files
+from ..errors import ConcurrentRunError, DesignError, OutputError, add_note
 from .spec import REQUIREMENT_KEYS, DesignSpec
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -176,30 +179,102 @@ def _write_text(path: Path, text: str) -> Path:
     return write_text(path, text, make_dirs=False)
 
 
-def _prepare_out(out_dir) -> tuple[Path, Path]:
+def _check_out(out_dir) -> Path:
+    """The output directory, refused when it is a file (exit 2) or cannot be written (exit 1), before any work."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise DesignError(f"--out {str(out)!r} exists and is not a directory; give a directory for the outputs")
     parent = out.parent if str(out.parent) else Path(".")
     try:
         parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
+    except (FileExistsError, NotADirectoryError) as exc:
         raise DesignError(f"--out {str(out)!r}: cannot create {str(parent)!r} ({exc.strerror}); choose another "
                           "directory") from None
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise DesignError(f"--out {str(out)!r}: directory {str(parent)!r} is not writable; choose another directory")
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name or 'out'}.partial-", dir=parent))
-    os.chmod(tmp, 0o755)
-    return out, tmp
+    except OSError as exc:
+        raise output_error(parent, exc) from exc
+    if out.is_dir():
+        try:  # the outputs are moved into an existing directory at the end: it must take new entries
+            with tempfile.TemporaryFile(dir=out):
+                pass
+        except OSError as exc:
+            raise output_error(out, exc) from exc
+    return out
+
+
+def _identity(path: Path):
+    """What tells one version of a file from another (None when it does not exist)."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+
+
+def _published_by(out: Path) -> str:
+    try:
+        doc = json.loads((out / "result.json").read_text(encoding="utf-8"))
+        return f" (design {doc.get('name') or doc.get('source')!r})" if isinstance(doc, dict) else ""
+    except (OSError, ValueError):
+        return ""
+
+
+def _as_it_was(out: Path, existed: bool) -> str:
+    return f"{str(out)!r} is as it was" if existed else f"nothing was written to {str(out)!r}"
+
+
+@contextmanager
+def _staged_output(out_dir):
+    """Yield ``(out, tmp)``: the run writes into the partial directory ``tmp``, published as ``out``
+    when the block ends without an exception, removed otherwise.
+
+    The partial directory is locked while the run lives (a killed run's is removed by the next
+    run into ``out``, :class:`synthesis.atomic.PartialDir`). Publication holds the lock of
+    ``out``'s parent and defers signals; the first of two concurrent runs to finish publishes,
+    the other finds ``out/result.json`` changed since it started and raises
+    :class:`ConcurrentRunError` without touching ``out``.
+    """
+    out = _check_out(out_dir)
+    existed = out.exists()
+    stage = PartialDir.create(out)
+    before = _identity(out / "result.json")
+    published = False
+    try:
+        yield out, stage.path
+        with deferred_signals(), locked_directory(stage.path.parent):
+            PartialDir.remove_stale(out, parent_locked=True)
+            now = _identity(out / "result.json")
+            if now is not None and now != before:
+                raise ConcurrentRunError(
+                    f"--out {str(out)!r}: another run{_published_by(out)} published its complete output there while "
+                    "this one ran; it is kept as it is and this run's output was discarded; run again to replace "
+                    "it, or give another --out")
+            _publish(stage.path, out)
+            published = True
+    except OutputError as exc:
+        if str(stage.path) not in str(exc):
+            raise
+        where = Path(str(exc.path).replace(str(stage.path), str(out))) if exc.path is not None else None
+        raise OutputError(str(exc).replace(str(stage.path), str(out)) + f"; {_as_it_was(out, existed)}",
+                          path=where, errno=exc.errno) from exc
+    except KeyboardInterrupt as exc:
+        add_note(exc, f"{str(out)!r} holds this run's complete output (the signal came while it was published)"
+                 if published else f"the partial output was removed; {_as_it_was(out, existed)}")
+        raise
+    finally:
+        stage.close()
 
 
 def _publish(tmp: Path, out: Path, last: tuple[str, ...] = ("result.json", "report.html")) -> None:
-    """Move the finished outputs into place: rename the directory, or replace file by file (report last)."""
+    """Move the finished outputs into place: rename the directory, or replace file by file (report
+    last), deleting the files that the previous run's ``result.json`` listed and this run did not write."""
     for f in tmp.iterdir():
         if f.is_file():
             os.chmod(f, 0o644)
     if not out.exists():
-        os.rename(tmp, out)
+        try:
+            os.rename(tmp, out)
+        except OSError as exc:
+            raise output_error(out, exc) from exc
         return
     old: list[str] = []
     try:
@@ -208,16 +283,4 @@ def _publish(tmp: Path, out: Path, last: tuple[str, ...] = ("result.json", "repo
         pass
     names = sorted(p.name for p in tmp.iterdir())
     order = [n for n in names if n not in last] + [n for n in last if n in names]
-    for n in order:
-        src = tmp / n
-        if src.is_dir():
-            dst = out / n
-            if dst.exists():
-                shutil.rmtree(dst)
-            os.rename(src, dst)
-        else:
-            os.replace(src, out / n)
-    for n in old:
-        if "/" not in n and "\\" not in n and n not in names and (out / n).is_file():
-            (out / n).unlink()
-    tmp.rmdir()
+    publish_files(tmp, out, order, [n for n in old if n not in names])

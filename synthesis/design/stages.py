@@ -14,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -23,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DesignError, GearError, InputError, MechanismError
-from .outputs import DesignResult, _prepare_out, _publish, _write_gear_files, _write_text
+from .outputs import DesignResult, _staged_output, _write_gear_files, _write_text
 from .progress import Progress
 from .report import seed002_reproduction
 from .spec import EXAMPLE, REQUIREMENT_KEYS, SCHEMA, DesignSpec, _short, design_kind, load_design
@@ -125,8 +124,7 @@ def run_design(source=None, out_dir="out", *, progress: bool = True, stream=None
     :func:`synthesis.trains.design.run_design`. Progress goes to ``stream`` (stderr) when ``progress``.
     """
     kind = design_kind(source)
-    out, tmp = _prepare_out(out_dir)
-    try:
+    with _staged_output(out_dir) as (out, tmp):
         if kind == "differential_bezier":
             try:
                 from ..trains.design import run_design as trains_run
@@ -141,10 +139,6 @@ def run_design(source=None, out_dir="out", *, progress: bool = True, stream=None
             result = trains_run(src if isinstance(src, dict) else str(src), tmp, progress=progress)
         else:
             result = _run_spatial_2r(source, out, tmp, progress=progress, stream=stream)
-        _publish(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return result
 
 
