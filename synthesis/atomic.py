@@ -142,26 +142,29 @@ _FIXES = {
 }
 
 
-def output_error(path, exc: OSError) -> OutputError:
-    """One-line :class:`OutputError` for an ``OSError`` met while writing ``path``.
-
-    Names the file and the cause; for a full disk (ENOSPC, EDQUOT) also the free space left
-    on that file system.
-    """
-    path = Path(path)
+def os_error_cause(exc: OSError, path=None) -> str:
+    """What an ``OSError`` says, in words and with its errno name (``no space left on device
+    (12.0 KiB free of 1.0 MiB) [ENOSPC]``); for a full disk, the free space where ``path`` is."""
     code = exc.errno
     cause = _CAUSES.get(code) or (exc.strerror or type(exc).__name__).lower()
-    if code in (_errno.ENOSPC, _errno.EDQUOT):
+    if code in (_errno.ENOSPC, _errno.EDQUOT) and path is not None:
+        path = Path(path)
         where = next((p for p in (path.parent, *path.parents) if p.exists()), Path("."))
         try:
             usage = shutil.disk_usage(where)
             cause += f" ({human_bytes(usage.free)} free of {human_bytes(usage.total)})"
         except OSError:  # pragma: no cover
             pass
-    fix = _FIXES.get(code, "check the path and try again")
     name = _errno.errorcode.get(code, "") if code is not None else ""
-    return OutputError(f"cannot write {str(path)!r}: {cause}{f' [{name}]' if name else ''}; {fix}",
-                       path=path, errno=code)
+    return f"{cause} [{name}]" if name else cause
+
+
+def output_error(path, exc: OSError) -> OutputError:
+    """One-line :class:`OutputError` for an ``OSError`` met while writing ``path``: the file,
+    the cause (for a full disk, the free space left on that file system) and what to do."""
+    path = Path(path)
+    fix = _FIXES.get(exc.errno, "check the path and try again")
+    return OutputError(f"cannot write {str(path)!r}: {os_error_cause(exc, path)}; {fix}", path=path, errno=exc.errno)
 
 
 # -- liveness and locks ------------------------------------------------------------------------
@@ -183,13 +186,9 @@ def pid_alive(pid: int) -> bool:
 
 
 def _pid_after(name: str, prefix: str) -> int | None:
-    """The PID written right after ``prefix`` in ``name`` (``prefix`` + digits + separator), or None."""
-    digits = ""
-    for ch in name[len(prefix):]:
-        if not ch.isdigit():
-            break
-        digits += ch
-    return int(digits) if digits else None
+    """The PID in ``name`` = ``prefix`` + PID + ``-`` + anything, or None (another name)."""
+    pid, sep, _ = name[len(prefix):].partition("-")
+    return int(pid) if sep and pid.isdigit() else None
 
 
 def _temp_pid(entry: str) -> int | None:
@@ -475,6 +474,7 @@ class PartialDir:
             self._fd = None
 
 
-__all__ = ["write_atomic", "write_atomic_many", "write_text", "write_bytes", "output_error", "human_bytes", "FILE_MODE",
+__all__ = ["write_atomic", "write_atomic_many", "write_text", "write_bytes", "output_error", "os_error_cause",
+           "human_bytes", "FILE_MODE",
            "pid_alive", "remove_stale_temps", "lock_is_free", "locked_directory", "signals_as_exceptions",
            "deferred_signals", "publish_files", "PartialDir", "PUBLISH_MARKER", "SIGNALS"]

@@ -369,9 +369,9 @@ def main(argv=None) -> int:
     except OSError as exc:
         if exc.filename is None:
             raise
-        from .atomic import output_error
+        from .atomic import os_error_cause
 
-        print(f"synthesis: failed: {output_error(exc.filename, exc)}", file=sys.stderr)
+        print(f"synthesis: failed: {str(exc.filename)!r}: {os_error_cause(exc, exc.filename)}", file=sys.stderr)
         return 1
 
 

@@ -32,13 +32,14 @@ import queue
 import shutil
 import time
 import warnings
+from concurrent.futures import BrokenExecutor
 from contextlib import closing, contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .errors import DesignError, InputError, add_note
+from .errors import DesignError, InputError, SynthesisError, add_note
 
 OFFSETS = ("dx", "dy", "dz", "rx", "ry", "rz")
 CONSTRAINTS = ("L1", "L2", "La", "Lb", "alpha_deg", "install_height")
@@ -328,7 +329,12 @@ def _results(todo, offs, spec, executor):
             futures.append(f)
         for _ in futures:
             i, f = done.get()
-            yield i, f.result()
+            try:
+                rows = f.result()
+            except BrokenExecutor as exc:
+                raise SynthesisError(f"a worker process died while it ran sample {i} ({exc}); the samples "
+                                     "that finished are kept") from exc
+            yield i, rows
     finally:
         for f in futures:
             if not f.done():

@@ -261,7 +261,8 @@ def _staged_output(out_dir):
                  if published else f"the partial output was removed; {_as_it_was(out, existed)}")
         raise
     finally:
-        stage.close()
+        with deferred_signals():  # a signal now would cut the clean-up short
+            stage.close()
 
 
 def _publish(tmp: Path, out: Path, last: tuple[str, ...] = ("result.json", "report.html")) -> None:
