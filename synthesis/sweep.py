@@ -332,8 +332,8 @@ def _results(todo, offs, spec, executor):
             try:
                 rows = f.result()
             except BrokenExecutor as exc:
-                raise SynthesisError(f"a worker process died while it ran sample {i} ({exc}); the samples "
-                                     "that finished are kept") from exc
+                why = str(exc).strip().rstrip(".") or type(exc).__name__
+                raise SynthesisError(f"a worker process of the sweep died ({why})") from exc
             yield i, rows
     finally:
         for f in futures:
@@ -493,6 +493,8 @@ class Checkpoint:
         if found and not resume:
             raise InputError(f"{where!r} holds the checkpoint of this sweep, unfinished ({len(found)} of "
                              f"{self.spec.n} samples done); add --resume to continue it, or delete it to start again")
+        if resume and not found:
+            self.notes.append(f"--resume: {where!r} held no checkpoint, so the sweep ran from its first sample")
         self.saved = set(found)
         return {i: r for i, r in found.items() if 0 <= i < self.spec.n}
 

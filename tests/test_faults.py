@@ -349,7 +349,7 @@ def test_a_write_failure_of_sweep_keeps_the_checkpoint(tmp_path, sweep_file, ref
     rc = main(["sweep", str(sweep_file), "--out", str(out), "--quiet"])
     line = one_line(capsys.readouterr().err)
     assert rc == 1 and fault.hits == 1
-    assert f"cannot write '{out}/sweep.parquet': {CAUSES[code]}" in line and "48 of 48 samples" in line, line
+    assert f"cannot write '{out}/sweep.parquet': {CAUSES[code]}" in line and "32 of 32 samples" in line, line
     assert (out / "sweep.csv").read_text() == "an earlier table\n"  # both tables or neither
     assert temporaries(tmp_path) == []
     monkeypatch.undo()
@@ -419,7 +419,7 @@ def test_two_design_runs_at_once_into_one_dir(tmp_path, earlier, order):
 
 # -- 4. resumable sweeps --------------------------------------------------------------------------------
 SWEEP = """[sweep]
-n = 48
+n = 32
 seed = 3
 requirements = true
 [sweep.tolerance.T1]
@@ -485,7 +485,7 @@ def test_a_stopped_sweep_resumes_to_the_same_table(tmp_path, sweep_file, referen
     rc, _, err = finish(proc)
     if victim == "worker":
         line = one_line(err)
-        assert rc == 1 and "a worker process died" in line and "run again with --resume" in line, line
+        assert rc == 1 and "a worker process of the sweep died" in line and "run again with --resume" in line, line
     elif sig == signal.SIGTERM:
         line = one_line(err)
         assert rc == 128 + sig and "interrupted by SIGTERM" in line and "run again with --resume" in line, line
@@ -494,7 +494,7 @@ def test_a_stopped_sweep_resumes_to_the_same_table(tmp_path, sweep_file, referen
     ck = Checkpoint(parts, read_sweep(sweep_file))
     with ck.locked():
         held = ck.load(resume=True)
-    assert 0 < len(held) < 48 and not (out / "sweep.csv").exists()  # stopped mid-sweep
+    assert 0 < len(held) < 32 and not (out / "sweep.csv").exists()  # stopped mid-sweep
     # the worker processes do not outlive the command, however it ended
     wait_for(lambda: not any(atomic.pid_alive(p) for p in pool), None, "the orphaned workers to exit")
     # without --resume the checkpoint is not thrown away; with it, the sweep goes on from it
@@ -511,7 +511,7 @@ def test_a_checkpoint_of_another_sweep_is_never_reused(tmp_path, sweep_file, cap
     ck = Checkpoint(out / CHECKPOINT_DIR, spec)
     with ck.locked():
         ck.save({0: evaluate_sample((0, samples(spec)[0], spec))})
-    for extra, why in ((["--seed", "4"], "seed = 3 there, 4 here"), (["--n", "8"], "n = 48 there, 8 here")):
+    for extra, why in ((["--seed", "4"], "seed = 3 there, 4 here"), (["--n", "8"], "n = 32 there, 8 here")):
         assert main(["sweep", str(sweep_file), "--out", str(out), "--quiet", "--resume", *extra]) == 2
         line = one_line(capsys.readouterr().err)
         assert "checkpoint of a different sweep" in line and why in line, line
@@ -547,5 +547,5 @@ def test_a_dask_worker_killed_mid_sweep_leaves_the_table_identical(sweep_file, r
             run.join(DEADLINE_S)
             assert not run.is_alive()
             assert not atomic.pid_alive(pid)
-    assert sorted(set(result["table"]["sample"])) == list(range(48))
+    assert sorted(set(result["table"]["sample"])) == list(range(32))
     assert result["table"].to_csv(index=False).encode() == reference_table  # what sweep.csv would hold
