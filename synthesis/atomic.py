@@ -248,6 +248,8 @@ def lock_is_free(path) -> bool:
         return False
     try:
         return _flock(fd, blocking=False)
+    except OSError:  # cannot tell: treat it as held, so that nothing live is ever removed
+        return False
     finally:
         os.close(fd)
 
@@ -289,7 +291,7 @@ def locked_directory(path, *, blocking: bool = True, what: str = "run"):
 
 # -- signals ----------------------------------------------------------------------------------
 class _SignalState:
-    """Process-wide, as signals are: whether handlers are ours, and what came while deferred."""
+    """Process-wide, as signals are: whether one was raised already, and what came while deferred."""
 
     raised = False
     deferring = 0

@@ -536,6 +536,8 @@ def test_a_dask_worker_killed_mid_sweep_leaves_the_table_identical(sweep_file, r
                 return sum(ts.state == "memory" for ts in dask_scheduler.tasks.values())
 
             def mid_sweep():  # some samples done, a worker with others in hand
+                if not run.is_alive():
+                    pytest.fail("the sweep finished before a worker could be killed")
                 busy.clear()
                 busy.update({w: k for w, k in client.processing().items() if k})
                 return bool(busy) and client.run_on_scheduler(finished) >= 4

@@ -234,11 +234,11 @@ def _staged_output(out_dir):
     :class:`ConcurrentRunError` without touching ``out``.
     """
     out = _check_out(out_dir)
-    existed = out.exists()
-    stage = PartialDir.create(out)
-    before = _identity(out / "result.json")
-    published = False
+    existed, before = out.exists(), _identity(out / "result.json")
+    stage, published = None, False
     try:
+        with deferred_signals():  # no signal between the directory's making and its owner's knowing it
+            stage = PartialDir.create(out)
         yield out, stage.path
         with deferred_signals(), locked_directory(stage.path.parent):
             PartialDir.remove_stale(out, parent_locked=True)
@@ -251,7 +251,7 @@ def _staged_output(out_dir):
             _publish(stage.path, out)
             published = True
     except OutputError as exc:
-        if str(stage.path) not in str(exc):
+        if stage is None or str(stage.path) not in str(exc):
             raise
         where = Path(str(exc.path).replace(str(stage.path), str(out))) if exc.path is not None else None
         raise OutputError(str(exc).replace(str(stage.path), str(out)) + f"; {_as_it_was(out, existed)}",
@@ -261,8 +261,9 @@ def _staged_output(out_dir):
                  if published else f"the partial output was removed; {_as_it_was(out, existed)}")
         raise
     finally:
-        with deferred_signals():  # a signal now would cut the clean-up short
-            stage.close()
+        if stage is not None:
+            with deferred_signals():  # a signal now would cut the clean-up short
+                stage.close()
 
 
 def _publish(tmp: Path, out: Path, last: tuple[str, ...] = ("result.json", "report.html")) -> None:
