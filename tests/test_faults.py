@@ -385,6 +385,7 @@ def test_two_design_runs_at_once_into_one_dir(tmp_path, earlier, order):
     procs = {"A": synthesis_process("design", a, "--out", out, "--quiet", cwd=tmp_path),
              "B": synthesis_process("design", b, "--out", out, "--quiet", cwd=tmp_path)}
     wait_for(lambda: len(partials(tmp_path)) == 2, None, "both partial directories")
+    assert atomic.PartialDir.stale(out) == []  # two live runs: neither partial directory is stale
     results = {}
     if order == "one_after_the_other":
         release(a, procs["A"])
