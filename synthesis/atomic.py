@@ -355,10 +355,12 @@ def _move(src: Path, dst: Path) -> None:
         os.replace(src, dst)
 
 
-def _run_plan(tmp: Path, out: Path, order: list[str], remove: list[str]) -> None:
+def _run_plan(tmp: Path, out: Path, order: list[str], remove: list[str], moved: list | None = None) -> None:
     for n in order:
         if os.path.lexists(tmp / n):
             _move(tmp / n, out / n)
+            if moved is not None:
+                moved.append(n)
     for n in remove:
         if "/" not in n and "\\" not in n and n not in order and (out / n).is_file():
             (out / n).unlink()
@@ -374,9 +376,12 @@ def publish_files(tmp: Path, out: Path, order: list[str], remove: Iterable[str] 
     """
     tmp, out = Path(tmp), Path(out)
     write_text(tmp / PUBLISH_MARKER, json.dumps({"order": list(order), "remove": list(remove)}), make_dirs=False)
+    moved: list[str] = []
     try:
-        _run_plan(tmp, out, list(order), list(remove))
+        _run_plan(tmp, out, list(order), list(remove), moved)
     except OSError as exc:
+        if not moved:  # nothing changed in ``out``: nothing for a later run to complete
+            os.unlink(tmp / PUBLISH_MARKER)
         name = Path(exc.filename).name if exc.filename else ""
         raise output_error(out / name, exc) from exc
     os.unlink(tmp / PUBLISH_MARKER)

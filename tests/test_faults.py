@@ -339,6 +339,21 @@ def test_write_failures_of_design_injected_into_the_atomic_writer(tmp_path, earl
     assert contents(out) == before and partials(tmp_path) == [] and temporaries(tmp_path) == []
 
 
+def test_a_publication_that_cannot_start_leaves_dir_and_no_partial(tmp_path, earlier, monkeypatch, capsys):
+    """E.g. ``--out`` a link to another file system: the first rename fails, nothing has moved."""
+    out = copy_of(earlier, tmp_path / "out")
+    before = contents(out)
+
+    def move(src, dst):
+        raise OSError(errno.EXDEV, os.strerror(errno.EXDEV), str(src), None, str(dst))
+
+    monkeypatch.setattr(atomic, "_move", move)
+    rc = main(["design", str(design_file(tmp_path, "exdev", held=False)), "--out", str(out), "--quiet"])
+    line = one_line(capsys.readouterr().err)
+    assert rc == 1 and f"cannot write '{out}/" in line and "EXDEV" in line, line
+    assert contents(out) == before and partials(tmp_path) == [] and temporaries(tmp_path) == []
+
+
 def test_a_write_failure_of_sweep_keeps_the_checkpoint(tmp_path, sweep_file, reference_table, monkeypatch, capsys):
     """EACCES (which root, running the tmpfs tests, never meets) on the last file; ENOSPC is the tmpfs test's."""
     code = errno.EACCES
