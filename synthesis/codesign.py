@@ -86,6 +86,19 @@ from .spatial2r.mechanism import plane_n_cut
 #: Non-meshing gears of one layer whose tip discs must clear the other train's copy (plan).
 _TRAIN_PAIRS = (("gear_I", "gear_I"), ("gear_II", "gear_II"), ("planet", "planet"), ("gear_II", "planet"))
 
+#: The margin of a point that has no design (a curve that is not monotone, an impossible geometry): below every
+#: margin of a real design (those are compressed to > -1 - ln(1e300)).
+FAILED = -1e6
+
+
+def _compress(m: np.ndarray) -> np.ndarray:
+    """Margins below -1 compressed logarithmically (``-1 - ln(-m)``, C1 at -1): the zero set and the order stay,
+    but a start whose undercut margin is -1700 does not dwarf every other constraint of the max-min problem."""
+    m = np.asarray(m, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(m >= -1.0, m, -1.0 - np.log(np.maximum(-m, 1.0)))
+
+
 #: Kinds of gear margin, in the order of the constraint vector.
 GEAR_MARGINS = ("undercut", "concave", "pressure_angle", "hub", "tip_thickness")
 PAIR_MARGINS = ("contact_ratio", "module")
@@ -457,6 +470,9 @@ class CodesignProblem:
         """The most whole teeth of module >= module_min on each pair's pitch curves at ``z``."""
         ev = self.evaluate(z, teeth=None)
         m = self.limits.module_min
+        if not all(math.isfinite(L) for L in ev.lengths):
+            raise InputError("the co-design point has no pitch curves (its curve is not monotone or its geometry is "
+                             "impossible); start from a monotone curve (the tuned one)")
         return tuple(max(3, int(math.floor(L / (math.pi * m) * (1 + 1e-12)))) for L in ev.lengths)
 
     def sampled(self, curve: DisplacementCurve, cf, a12: float, R: float, total=None):
@@ -579,11 +595,11 @@ class CodesignProblem:
             # it stays within box_drop_max of the highest place the arm allows (a compact carrier, plane N §4.1)
             box = (R_max - R + self.limits.running_clearance * 0.5) / (self.limits.arm_clearance_check)
             drop = 1.0 - (R_max - R) / self.opts.box_drop_max if self.opts.box_drop_max > 0 else 10.0
-            gm = np.concatenate([gm, self.train_margins(train, xs, mods, a12, R, d, t), [box, drop]])
-            gm = np.where(np.isfinite(gm), gm, -1e3)
+            gm = _compress(np.concatenate([gm, self.train_margins(train, xs, mods, a12, R, d, t), [box, drop]]))
+            gm = np.where(np.isfinite(gm), gm, FAILED)
         except (ValueError, InputError, FloatingPointError, np.linalg.LinAlgError):
-            req = np.full(nreq, -1e3)
-            gm = np.full(len(self.gear_margin_names()), -1e3)
+            req = np.full(nreq, FAILED)
+            gm = np.full(len(self.gear_margin_names()), FAILED)
             rate = np.full(self.opts.windows, -1.0)
             lengths, mods = (math.nan, math.nan), (math.nan, math.nan)
         ev = Evaluation(requirement_names=self.tunable, requirements=req, gears=gm, rate=rate, lengths=lengths,
@@ -667,8 +683,9 @@ class CodesignProblem:
         z = sol.x[:n]
         ev = self.evaluate(z)
         tau = ev.gear_min if epsilon is not None else ev.tau
-        if epsilon is None and tau < ev0.tau:  # SLSQP can end worse than it started: keep the better one
-            z, tau = np.asarray(z0, dtype=float), ev0.tau
+        failed = not all(math.isfinite(L) for L in ev.lengths)
+        if failed or (epsilon is None and tau < ev0.tau):  # SLSQP can end worse than it started: keep the better
+            z, tau = np.asarray(z0, dtype=float), (ev0.gear_min if epsilon is not None else ev0.tau)
         return z, tau, sol
 
     def starts(self, rng: np.random.Generator, n: int) -> list[np.ndarray]:
@@ -677,7 +694,9 @@ class CodesignProblem:
         out = []
         for t in self.opts.start_apex_offsets:
             z0 = self.initial()
-            z0[-1] = float(np.clip(t, *self.opts.apex_offset_range)) / 100.0
+            t = float(np.clip(t, *self.opts.apex_offset_range))
+            z0[-2] = t / 100.0
+            z0[-1] = self.geometry(self.start_plane_n, t)[1] / 100.0  # the largest sphere the arm allows there
             out += self._perturbed(rng, z0, n)
         return out
 
@@ -782,7 +801,7 @@ def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criter
         evaluations += prob.count
         per_mech.append((idx, float(tau)))
         messages.append(f"mechanism {idx + 1}: {sol.message} ({sol.nit} iterations)")
-        if best is None or tau > best[1] + 1e-12:
+        if best is None or tau > best[2] + 1e-12:
             best = (prob, z, tau, ev, sol)
     prob, z, tau, ev, sol = best
     point = prob.point(z)

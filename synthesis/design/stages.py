@@ -377,7 +377,7 @@ def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> 
     from ..urdf import mechanism_urdf
 
     t_start = time.perf_counter()
-    prog = Progress(11, stream=stream, enabled=progress)
+    prog = Progress(10, stream=stream, enabled=progress)
     notes: list[str] = []
     with prog.step("design file"):
         spec = load_design(source)
@@ -475,7 +475,7 @@ def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> 
         if cd is not None:
             from ..viz.codesign_figures import codesign_figures
 
-            figs.update(codesign_figures(cd, stage))
+            figs.update(codesign_figures(cd, table, stage))
         for stem, fig in prog.bar(figs.items(), "figures", total=len(figs)):
             paths = save_figure(fig, tmp / stem, spec.output["figures"])
             fig_files[stem] = [p.name for p in paths]

@@ -39,7 +39,7 @@ from scipy.optimize import minimize
 
 from ..errors import InputError
 from ..spatial2r.mechanism import Mechanism
-from .curve import DisplacementCurve, check_monotone, displacement_curve, monotonicity
+from .curve import DisplacementCurve, check_monotone, monotonicity
 from .ratio import TotalRatio
 from .requirements import Criteria, RequirementTable, Scene, evaluate
 from .trajectory import Replayer

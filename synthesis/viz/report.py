@@ -31,6 +31,13 @@ FIGURE_CAPTIONS = {
                        "working tooth pair there.",
     "dynamics_paw_acceleration": "Acceleration of the paw tip over the turn at each speed, points 1, 2, 4 and 8 "
                                  "marked.",
+    "codesign_pareto": "Requirements against cuttable gears: the trade-off front of the co-design (for each epsilon, "
+                       "the best smallest gear margin with every requirement margin at least epsilon), each point "
+                       "labelled with the requirement that binds it; the star is the chosen design.",
+    "codesign_margins": "Every requirement and gear check as a normalised margin (> 0: met), the paper's sequential "
+                        "method (grey) against the co-design (blue).",
+    "codesign_log_slope": "Steepness |d ln i_k/d theta1| of each stage's ratio: what bends the pitch curves (the "
+                          "pressure angle and the curvature of a pair grow with it).",
 }
 
 _CSS = """
@@ -118,6 +125,16 @@ def report_html(doc: dict, fig_files: dict[str, list[str]]) -> str:
                + ".",
                (f"Gear checks: {g_ok} of {len(g_all)} pass." if g_all else "Gear train: not designed."),
                ]
+    if doc.get("requirements_waived"):
+        summary.append("Requirements passed: <b>no</b> (a waiver does not make a requirement pass; waived: "
+                       + _e(", ".join(doc["requirements_waived"])) + ").")
+    co = doc.get("codesign")
+    if co:
+        summary.append(("Co-design: <b>every requirement and every sampled gear check met</b>"
+                        if co["feasible"] else "Co-design: <b>no design meets everything</b>; the design with the "
+                        "least uniform relaxation is shown")
+                       + f" (smallest margin {_num(co['tau'])}, limited by {_e(', '.join(co['binding'][:4]))}; "
+                         f"section 5a).")
     if repro:
         yes = sum(1 for r in repro if r["reproduced"] is True)
         no = sum(1 for r in repro if r["reproduced"] is False)
@@ -190,11 +207,13 @@ def report_html(doc: dict, fig_files: dict[str, list[str]]) -> str:
             ["planar teeth cut (DXF, STL)", _flag(gt["teeth_cut"])]]))
         for g in gears:
             parts.append(f"<h3>{_e(g['name'])}</h3>")
-            parts.append(_table(["check", "value", "limit", "pass"],
-                                [[_e(c["name"]), _num(c["value"]), _e(c["limit"]), _flag(c["pass"])]
-                                 for c in g["checks"]]))
+            parts.append(_table(["check", "value", "limit", "margin (normalised)", "pass"],
+                                [[_e(c["name"]), _num(c["value"]), _e(c["limit"]), _num(c.get("margin"), 3),
+                                  _flag(c["pass"])] for c in g["checks"]]))
     else:
         parts.append("<p>No gear train designed ([gears] enabled = false).</p>")
+    if co:
+        parts.append(_codesign_section(doc, co))
 
     dyn = doc.get("dynamics")
     if dyn:
@@ -230,6 +249,65 @@ def report_html(doc: dict, fig_files: dict[str, list[str]]) -> str:
                                                   for f in doc.get("files", [])) + "</ul>")
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
+
+
+def _codesign_section(doc: dict, co: dict) -> str:
+    """Section 5a: the co-design's outcome, and every requirement and gear check before (the paper's sequential
+    method) and after, with values, limits and margins."""
+    out = ["<h2>5a. Co-design of the curve and the gear train</h2>"]
+    pt = co["point"]
+    verdict = ("Every requirement and every gear check is a constraint of one optimisation (synthesis.codesign), "
+               "and the optimum meets them all." if co["feasible"] else
+               "Every requirement and every gear check is a constraint of one optimisation (synthesis.codesign); "
+               "<b>no design meets them all</b>: the one with the least uniform relaxation is kept, and the "
+               "constraints that bind it are named below.")
+    out.append(f"<p>{verdict} Smallest margin tau = {_num(co['tau'])} (requirements {_num(co['requirement_margin'])}, "
+               f"gears {_num(co['gear_margin'])}); binding: {_e(', '.join(co['binding']) or 'none')}. "
+               f"{co['starts']} SLSQP start(s), {co['evaluations']} evaluations, {_num(co['elapsed_s'], 1)} s"
+               + (f", warm-started from <code>{_e(co['warm_start'])}</code>" if co.get("warm_start") else "")
+               + ".</p>")
+    pm = co.get("per_mechanism", [])
+    if pm:
+        out.append("<p>Best smallest margin per mechanism: " + "; ".join(
+            f"mechanism {x['mechanism']}: {_num(x['tau'])}" for x in pm) + f". Chosen: mechanism {pt['mechanism']}.</p>")
+    out.append(_table(["variable", "value"], [
+        ["mechanism", str(pt["mechanism"])], ["plane N (mm from B)", _num(pt["plane_n_mm"])],
+        ["bevel apex offset along W (mm)", _num(pt["apex_offset_mm"])],
+        ["pitch-sphere radius (mm)", _num(pt["sphere_radius_mm"])],
+        ["profile shift: sun / gear I", f"{_num(pt['planar_shift'], 3)} / {_num(-pt['planar_shift'], 3)}"],
+        ["profile shift: gear II / planet", f"{_num(pt['bevel_shift'], 3)} / {_num(-pt['bevel_shift'], 3)}"],
+        ["teeth: planar / non-conical pair", f"{pt['planar_teeth']} / {pt['bevel_teeth']}"],
+        ["split: ln i1 = ln c + w ln i + f, w", _num(pt["split_weight"], 3)],
+        ["split: Fourier coefficients of f", _num(pt["split_coefficients"], 4)],
+        ["curve nodes theta1 (deg)", _num(pt["theta1_deg"], 2)], ["curve nodes theta2 (deg)", _num(pt["theta2_deg"], 2)],
+        ["spline degree", str(pt["degree"])]]))
+    seq = co.get("sequential", {})
+    before = {r["name"]: r for r in seq.get("requirements", [])}
+    rows = []
+    for r in doc.get("requirements", []):
+        b = before.get(r["name"], {})
+        rows.append([_e(r["name"]), _e(r["bound"]), _num(b.get("value"), 3), _num(b.get("normalized_margin"), 3),
+                     _flag(b.get("pass")), _num(r["value"], 3), _num(r["normalized_margin"], 3), _flag(r["pass"])])
+    out.append(f"<h3>Requirements: sequential method (mechanism {seq.get('mechanism', '?')}, plane N "
+               f"{_num(seq.get('plane_n_mm'), 2)} mm) against co-design</h3>")
+    out.append(_table(["requirement", "bound", "value before", "margin before", "pass before", "value after",
+                       "margin after", "pass after"], rows))
+    gb = {(g["name"], c["name"]): c for g in seq.get("gears", []) for c in g["checks"]}
+    rows = []
+    for g in doc.get("gears", []):
+        for c in g["checks"]:
+            b = gb.get((g["name"], c["name"]), {})
+            rows.append([_e(g["name"]), _e(c["name"]), _num(b.get("value")), _e(b.get("limit", "")),
+                         _num(b.get("margin"), 3), _flag(b.get("pass")), _num(c["value"]), _e(c["limit"]),
+                         _num(c.get("margin"), 3), _flag(c["pass"])])
+    out.append("<h3>Gear checks: sequential method against co-design</h3>")
+    out.append(_table(["group", "check", "value before", "limit before", "margin before", "pass before",
+                       "value after", "limit after", "margin after", "pass after"], rows))
+    if co.get("pareto"):
+        out.append("<p>Trade-off front (figure codesign_pareto): " + "; ".join(
+            f"requirement margin {_num(q['requirement_margin'], 3)}, gear margin {_num(q['gear_margin'], 3)} "
+            f"(binding {_e(q['binding_requirement'])})" for q in co["pareto"]) + ".</p>")
+    return "\n".join(out)
 
 
 __all__ = ["report_html", "FIGURE_CAPTIONS"]

@@ -1,0 +1,192 @@
+"""The co-design of the curve and the gear train (synthesis.codesign, issue 12), and what it rests on.
+
+Each test holds a number against something computed another way: scipy's own periodic spline,
+the pitch-pair objects of synthesis.gears against the vectorised sampled geometry, gear-geometry
+closed forms and a simulated rack cut against the check formulas, and the exported CSV files of
+the bundled design re-derived by finite differences against the limits of result.json.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.interpolate import make_interp_spline
+
+from synthesis.codesign import CodesignOptions, CodesignProblem, GearLimits, codesign
+from synthesis.gears import planar_pair, ratio_from_curve, spherical_pair, split_ratio
+from synthesis.gears.checks import equivalent_contact_ratio, tip_thickness, undercut_limit
+from synthesis.gears.planar import _driven_derivatives, pitch_curve_properties, polar_curvature
+from synthesis.gears.sampled import fourier_split, log_ratio_from_slope, sampled_train
+from synthesis.gears.spherical import _cone_derivs, geodesic_curvature, spherical_properties
+from synthesis.motion import Criteria, default_scene, displacement_curve, linear_law_curve
+from synthesis.motion.curve import periodic_spline
+
+TWO_PI = 2 * math.pi
+
+
+def _random_curve(rng, degree, wiggle=0.05):
+    t1 = np.linspace(0.0, -TWO_PI, 13)
+    t2 = np.linspace(0.0, TWO_PI, 13) + np.r_[0.0, rng.normal(0.0, wiggle, 11), 0.0]
+    return displacement_curve(t1, t2, degree=degree)
+
+
+@pytest.mark.parametrize("degree", [3, 5])
+def test_periodic_spline_is_scipys_periodic_interpolant(degree, rng):
+    x = np.sort(np.r_[0.0, rng.uniform(0.0, TWO_PI, 11), TWO_PI])
+    y = rng.normal(size=13)
+    y[-1] = y[0]
+    ours = periodic_spline(x, y, degree)
+    ref = make_interp_spline(x, y, k=degree, bc_type="periodic")
+    t = np.linspace(-3.0, 10.0, 3001)
+    for nu in range(degree):
+        scale = max(1.0, float(np.max(np.abs(ref(t, nu)))))
+        assert np.max(np.abs(ours(t, nu) - ref(t, nu))) <= 1e-8 * scale, nu
+
+
+def test_quintic_curve_has_continuous_third_and_fourth_derivatives_the_cubic_does_not(rng):
+    q = _random_curve(rng, 5)
+    c = q.with_degree(3)
+    knots = np.unique(np.mod(q.theta1, TWO_PI))
+    h = 1e-7
+    for nu in (1, 2, 3, 4):
+        d = q.derivative(nu) if nu > 1 else q.slope
+        jump = np.abs(d(knots + h) - d(knots - h))
+        assert np.max(jump) < 1e-4, (nu, jump)
+    # across the period: theta2(theta1 + 2 pi) = theta2(theta1) - 2 pi with every derivative equal
+    t = np.linspace(-1.0, 1.0, 7)
+    assert np.allclose(q(t - TWO_PI) - q(t), TWO_PI, atol=1e-12)
+    for nu in (2, 3, 4):
+        assert np.allclose(q.derivative(nu)(t - TWO_PI), q.derivative(nu)(t), atol=1e-9)
+    # the cubic's third derivative jumps at the nodes: the test above can fail
+    jump3 = np.abs(c.derivative(3)(knots + h) - c.derivative(3)(knots - h))
+    assert np.max(jump3) > 1e-2
+
+
+def test_pitch_curve_curvature_is_continuous_with_the_quintic_and_jumps_with_the_cubic(rng):
+    q = _random_curve(rng, 5, 0.08)
+    for degree, continuous in ((5, True), (3, False)):
+        curve = q.with_degree(degree)
+        pair = planar_pair(split_ratio(ratio_from_curve(curve), "geometric").stage1, 60.0)
+        knots = np.unique(np.mod(curve.theta1, TWO_PI))[1:]
+        h = 1e-8  # a continuous curvature changes by about 1e-7 over 2h here; the cubic's jumps by about 0.1
+        k = [polar_curvature(pair.r1(x), pair.dr1(x, 1), pair.dr1(x, 2)) for x in (knots - h, knots + h)]
+        jump = float(np.max(np.abs(k[1] - k[0])))
+        assert (jump < 1e-5) == continuous, (degree, jump)
+
+
+def test_sampled_geometry_is_the_pair_objects_geometry(rng):
+    curve = _random_curve(rng, 5)
+    cf = (0.05, -0.02, 0.03, 0.01)
+    split = split_ratio(ratio_from_curve(curve), "fourier", coefficients=cf)
+    S, a, R = math.radians(7.6), 60.0, 600.0
+    pp, bp = planar_pair(split.stage1, a), spherical_pair(split.stage2, S, R)
+    th = np.linspace(0.0, TWO_PI, 2048, endpoint=False)
+    total = log_ratio_from_slope(curve.slope(th), curve.second_derivative(th), curve.derivative(3)(th))
+    st = sampled_train(th, total, fourier_split(total, th, coefficients=cf), centre_distance=a, sphere_radius=R,
+                       shaft_angle=S)
+    sun, g1, g2, planet = st.gears
+    # the driver of the planar pair turns with theta1: the same grid, the same numbers
+    np.testing.assert_allclose(sun.radius, pp.r1(th), rtol=1e-12)
+    np.testing.assert_allclose(sun.curvature, polar_curvature(pp.r1(th), pp.dr1(th, 1), pp.dr1(th, 2)), rtol=1e-9)
+    # the driven gear and the bevel pair: at the contact of each carrier angle
+    phi_I = pp.phi2(th)
+    np.testing.assert_allclose(g1.curvature, polar_curvature(*_driven_derivatives(pp, phi_I)), rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(g2.curvature, geodesic_curvature(*_cone_derivs(bp, "driver", phi_I), R), rtol=1e-6,
+                               atol=1e-9)
+    np.testing.assert_allclose(planet.curvature, geodesic_curvature(*_cone_derivs(bp, "driven", bp.phi2(phi_I)), R),
+                               rtol=1e-6, atol=1e-9)
+    props = (pitch_curve_properties(pp, "driver"), pitch_curve_properties(pp, "driven"),
+             spherical_properties(bp, "driver"), spherical_properties(bp, "driven"))
+    for g, p in zip(st.gears, props):
+        assert g.arc_length == pytest.approx(p.arc_length, rel=1e-9)
+        assert g.max_pressure_deviation == pytest.approx(p.max_pressure_deviation, rel=1e-3, abs=1e-5)
+
+
+def test_check_formulas_against_closed_forms():
+    a20 = math.radians(20.0)
+    # z_min = 2 ha / sin^2 alpha = 17.1 teeth: the undercut limit is that gear's pitch radius
+    assert undercut_limit(2.0, 1.0, 0.0, a20) == pytest.approx(17.097 * 2.0 / 2, rel=1e-3)
+    assert undercut_limit(2.0, 1.0, 0.5, a20) == pytest.approx(0.5 * 17.097 * 2.0 / 2, rel=1e-3)
+    # tip thickness of z = 20, m = 2.5, x = 0 (ISO 21771): 2 ra (pi/(2z) + inv a - inv aa)
+    ra, rb = 27.5, 25.0 * math.cos(a20)
+    aa = math.acos(rb / ra)
+    expected = 2 * ra * (math.pi / 40 + (math.tan(a20) - a20) - (math.tan(aa) - aa))
+    assert float(tip_thickness(25.0, 2.5, 0.0, a20)) == pytest.approx(expected, rel=1e-12)
+    assert float(tip_thickness(25.0, 2.5, 0.0, a20)) == pytest.approx(1.737, abs=2e-3)
+    # contact ratio of two 20-tooth gears (1.557 in every gear table) and of an internal pair
+    assert float(equivalent_contact_ratio(25.0, 25.0, 2.5, a20)) == pytest.approx(1.557, abs=2e-3)
+    r1, r2, m = 25.0, 60.0, 2.5
+    internal = (math.sqrt((r1 + m) ** 2 - (r1 * math.cos(a20)) ** 2) - math.sqrt((r2 - m) ** 2 - (r2 * math.cos(a20)) ** 2)
+                + (r2 - r1) * math.sin(a20)) / (math.pi * m * math.cos(a20))
+    assert float(equivalent_contact_ratio(r1, -r2, m, a20)) == pytest.approx(internal, rel=1e-12)
+    assert float(equivalent_contact_ratio(-r2, r1, m, a20)) == pytest.approx(internal, rel=1e-12)
+
+
+def test_tip_thickness_formula_matches_a_simulated_rack_cut():
+    """The rack cutter of synthesis.gears.teeth on a circle: the tooth's width at its tip circle."""
+    import shapely
+    from synthesis.gears.teeth import rack_cut
+
+    z, m = 24, 2.5
+    r = z * m / 2
+    phi = np.linspace(0.0, TWO_PI, 4096, endpoint=False)
+    gear = rack_cut(np.column_stack([r * np.cos(phi), r * np.sin(phi)]), z, steps_per_tooth=64)
+    tip = shapely.Point(0, 0).buffer(r + m - 0.02, quad_segs=512).exterior  # just inside the tip circle
+    pieces = gear.polygon.intersection(tip)
+    widths = [g.length for g in getattr(pieces, "geoms", [pieces])]
+    measured = float(np.median(widths))
+    assert measured == pytest.approx(float(tip_thickness(r, m, 0.0, math.radians(20.0))), rel=0.06)
+
+
+def _small_options(**kw):
+    base = dict(starts=1, maxiter=12, samples=90, gear_samples=180, windows=18, harmonics=2, layout_rounds=1,
+                start_apex_offsets=(-200.0,))
+    base.update(kw)
+    return CodesignOptions(**base)
+
+
+def test_an_impossible_gear_limit_is_reported_as_infeasible_and_named(seed002_result):
+    sm = seed002_result.mechanisms[0]
+    m = sm.mechanism
+    scene = default_scene(m.T1)
+    from synthesis.gears import GearTrainOptions
+
+    from synthesis.motion import TuningOptions, tune
+
+    go = GearTrainOptions(max_pressure_deviation_deg=2.0)  # no non-circular pair stays within 2 degrees
+    curve = tune(m, linear_law_curve(sm.joint_angles, degree=5), scene, Criteria(),
+                 TuningOptions(n_starts=1, samples=90, report_samples=90, maxiter=30)).after.curve
+    r = codesign([(0, m)], [curve], scene, Criteria(), go, _small_options())
+    assert not r.feasible and r.tau < 0
+    assert any(b.startswith("pressure_angle_") for b in r.binding), r.binding
+    assert "no design meets every requirement" in r.message
+    # the kept point is the best found: its margins are the ones reported
+    ev = r.problem.evaluate(r.problem.vector(r.point))
+    assert ev.tau == pytest.approx(r.tau, abs=1e-9)
+
+
+def test_problem_vector_round_trips_and_margins_are_sampled_checks(seed002_result):
+    sm = seed002_result.mechanisms[0]
+    m = sm.mechanism
+    curve = linear_law_curve(sm.joint_angles, degree=5)
+    prob = CodesignProblem(m, curve, default_scene(m.T1), Criteria(), GearLimits(), _small_options(),
+                           apex_offset=-150.0)
+    z = prob.initial()
+    p = prob.point(z)
+    assert np.allclose(prob.vector(p), z)
+    from synthesis.codesign import CodesignPoint
+
+    q = CodesignPoint.from_dict(p.as_dict())
+    assert np.allclose(prob.vector(q), z) and q.planar_teeth == p.planar_teeth
+    ev = prob.evaluate(z)
+    assert len(ev.gears) == len(prob.gear_margin_names())
+    # the undercut surrogate of the sun vanishes where the check would: rho = limit
+    X, Y, cf, xs, d, t, R = prob.unpack(z)
+    a12, _ = prob.geometry(d, t)
+    train = prob.sampled(prob.curve(X, Y), cf, a12, R)
+    k = float(np.max(train["sun"].curvature))
+    lim = undercut_limit(2.5, 1.0, 0.0, math.radians(20.0))
+    names = prob.gear_margin_names()
+    sun_u = min(v for n, v in zip(names, prob.gear_margins(train, xs, None)[0]) if n == "undercut_sun")
+    assert sun_u == pytest.approx(1.0 - k * lim, abs=1e-12)
