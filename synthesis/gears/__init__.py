@@ -6,7 +6,19 @@ with the sun) and gear II (non-conical pair with the planet); planet gear on
 the arm's axis W. Modules: :mod:`.ratio` (ratios and the split), :mod:`.planar`,
 :mod:`.spherical`, :mod:`.train` (placement and composition), :mod:`.checks`,
 :mod:`.box` (the gear box and its clearances), :mod:`.teeth` (rack-cutter
-generation), :mod:`.export` (CSV, DXF, STL), :mod:`.build` (the whole stage).
+generation, profile shift, backlash), :mod:`.crown` (crown-rack teeth of the non-conical
+pair on the pitch sphere, their watertight solids), :mod:`.meshing` (both pairs meshed over
+a whole turn: clearance, backlash, contact ratio, the mesh table), :mod:`.export` (CSV, DXF,
+STL), :mod:`.build` (the whole stage).
+
+Teeth and mesh of both pairs
+----------------------------
+``cut_planar_pair(planar, z1, profile_shift=(x1, x2), backlash=j)`` and
+``cut_spherical_pair(bevel, z2, profile_shift=(x1, x2), backlash=j, face_width=b, bore_radius=rb)``
+cut the teeth; ``simulate_mesh(toothed)`` meshes either pair over a driver turn and returns a
+:class:`~synthesis.gears.meshing.MeshReport` (``.checks()``: ``mesh_clearance_min_mm``,
+``contact_ratio_min``, ``backlash_min_mm``, ``backlash_max_mm``); ``write_mesh_csv`` writes its
+table (``gear_<stage>_mesh.csv``), ``write_spherical_gear_stl`` the bevel solids.
 
 The whole stage in one call (:mod:`.build`)
 -------------------------------------------
@@ -122,6 +134,15 @@ from .ratio import (
 )
 from .spherical import SphericalPair, cone_angles, spherical_pair, spherical_properties
 from .teeth import ToothedGear, ToothedPair, assembled_outlines, cut_planar_pair, rack_cut, teeth_for_module
+from .crown import (
+    SphericalToothedGear,
+    SphericalToothedPair,
+    crown_cut,
+    cut_spherical_pair,
+    spherical_gear_mesh,
+    write_spherical_gear_stl,
+)
+from .meshing import MeshReport, simulate_mesh, simulate_planar_mesh, simulate_spherical_mesh, write_mesh_csv
 from .train import (
     GearTrain,
     TrainPlacement,
@@ -142,6 +163,9 @@ __all__ = [
     "compose_train", "placed_pitch_curves",
     "Check", "GearChecks", "check_planar_pair", "check_spherical_pair",
     "ToothedGear", "ToothedPair", "rack_cut", "cut_planar_pair", "teeth_for_module", "assembled_outlines",
+    "SphericalToothedGear", "SphericalToothedPair", "crown_cut", "cut_spherical_pair", "spherical_gear_mesh",
+    "write_spherical_gear_stl",
+    "MeshReport", "simulate_mesh", "simulate_planar_mesh", "simulate_spherical_mesh", "write_mesh_csv",
     "write_planar_pitch_csv", "write_spherical_pitch_csv", "write_outlines_dxf", "write_pair_dxf",
     "extrude_polygon", "gear_mesh", "write_gear_stl", "band_mesh", "write_band_stl",
     "GearBody", "GearBox", "train_bodies", "gear_box", "arm_sweep", "check_gear_box",
