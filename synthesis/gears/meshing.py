@@ -25,7 +25,7 @@ At every angle the simulation reports
   the largest circle inscribed in the overlap, GEOS's maximum inscribed circle);
 * the **free play** of the driven gear: it is turned back (``Delta < 0``) and forward
   (``Delta > 0``) from its nominal angle until its flanks touch the driver's (bisection
-  on ``intersects`` to ``1e-4`` mm); the circumferential **backlash** is
+  on ``intersects`` to ``4e-4`` mm); the circumferential **backlash** is
   ``(Delta+ - Delta-) ds2/dphi2``, the play measured along the driven pitch curve
   (``ds2/dphi2 = sqrt(r2^2 + r2'^2)``, planar; ``R sqrt(delta2'^2 + sin^2 delta2)``, spherical);
 * the **tooth pairs in contact** with the backlash closed on either side:
@@ -38,10 +38,11 @@ At every angle the simulation reports
   over one circular pitch of arc length around it (an exact integral of the step
   function of the counts), and its minimum over the turn is the check value.
 * the **analytic contact ratio** of the equivalent spur gears at the contact point
-  (Litvin, *Noncircular Gears*, ch. 8, and Litvin & Fuentes, *Gear Geometry and Applied
-  Theory*, §10.6): two involute spur gears whose pitch radii are the pitch curves'
-  signed radii of curvature ``rho1``, ``rho2`` there (negative on a concave stretch,
-  where the equivalent gear is internal; for the non-conical pair the radii of the
+  (the local approach of Litvin, Fuentes-Aznar, Gonzalez-Perez & Hayasaka, *Noncircular
+  Gears: Design and Generation*, 2009, with the spur-gear contact ratio of Litvin & Fuentes,
+  *Gear Geometry and Applied Theory*, 2nd ed., 2004): two involute spur gears whose pitch
+  radii are the pitch curves' signed radii of curvature ``rho1``, ``rho2`` there (negative
+  on a concave stretch, where the equivalent gear is internal; for the non-conical pair the radii of the
   geodesic curvature, which are Tredgold's back-cone radii ``R tan delta`` on a
   circular bevel gear). Each gear's addendum ``h = (ha* + x) m`` reaches along the line
   of action a distance ``t = (2 h + h^2 kappa) / (sin a + sqrt(sin^2 a + 2 h kappa +
@@ -59,11 +60,22 @@ normal to the flanks) and a mean contact ratio of 1.708: the 1 um tolerance lets
 count for about 0.1 mm of roll before and after its geometric contact (the gap opens
 quadratically there), +3 %.
 
-The window around the pitch point is a square of half-side
-``W = max((ha* + x_max) m / sin a + 1.5 m, sqrt(2 (h1 + h2) / (kappa1 + kappa2)) + m)``, at most
-``max_window`` modules: it holds the whole stretch where the two addendum bands overlap
-(outside it the tips of one gear cannot reach the other's body), so interference
-anywhere along the mesh is seen.
+Two windows, squares about the pitch point (in mm on the pitch sphere for the non-conical
+pair), keep the polygons small:
+
+* the **contact zone**, of half-side ``h_max / sin a + 0.75 m`` (``h_max`` the larger addendum):
+  the path of contact cannot leave it (a rack's addendum reaches ``h / sin a`` along the line of
+  action, any convex or internal mate less), so the free play, the tooth count and the
+  clearance are found there (the clearance first within ``1.5 m`` of the pitch point, where
+  conjugate flanks come closest, then over the zone if GEOS's indexed ``dwithin`` finds
+  anything closer);
+* the **band**, of half-side ``max(zone, sqrt(2 (h1 + h2) / (kappa1 + kappa2)) + m)``, at most
+  ``max_window`` modules: the stretch where the two addendum bands overlap (beyond it the
+  tips of one gear cannot reach the other's body), tested for interference.
+
+Every clipped piece is a subset of its gear, so an overlap found is real; for the play the
+driven piece clipped at its nominal angle is turned (still a subset), and the first flank
+contact lies well inside the zone.
 """
 from __future__ import annotations
 
@@ -99,9 +111,10 @@ class MeshReport:
     and ``contact_ratio_reverse`` (simulated, local: mean over one pitch), ``contact_ratio_analytic``
     (equivalent spur gears), ``backlash_pitch`` (mm, ``p`` minus the thicknesses, along their
     pitch curves, of the two teeth in mesh at the pitch point), ``driver_arc`` (mm, the contact's
-    arc position on the driver pitch curve; ``driver_length`` its whole length). ``kind`` is ``"planar"`` or ``"spherical"``; ``spacing`` the centre
-    distance (mm) or the shaft angle (rad); ``module``, ``teeth``, ``tolerance`` (mm), ``window``
-    (mm, per row), ``seconds`` the run time.
+    arc position on the driver pitch curve; ``driver_length`` its whole length). ``kind`` is
+    ``"planar"`` or ``"spherical"``; ``spacing`` the centre distance (mm) or the shaft angle (rad);
+    ``module``, ``teeth``, ``tolerance`` (mm), ``window`` (mm, the band's half-side per row),
+    ``seconds`` the run time.
     """
 
     kind: str
@@ -345,6 +358,22 @@ def _closed_arc(points: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(closed, axis=0).T))])
 
 
+def geodesic_curvature(delta, ddelta, d2delta, radius: float) -> np.ndarray:
+    """Geodesic curvature (1/mm, > 0 bending towards the gear axis) of the spherical curve
+    ``delta(psi)`` (cone angle against azimuth) on the sphere ``radius``, from ``delta``, ``delta'``,
+    ``delta''``: ``kg = (x' x x'') . x / (R |x'|^3)`` at azimuth 0 (the same formula as
+    :func:`~synthesis.gears.spherical.spherical_properties`). A circle of latitude delta gives
+    ``1 / (R tan delta)``, Tredgold's back-cone radius.
+    """
+    d, dd, d2 = (np.asarray(v, dtype=float) for v in (delta, ddelta, d2delta))
+    s, c = np.sin(d), np.cos(d)
+    x1 = np.stack([c * dd, s, -s * dd], axis=-1)
+    k = -s * dd * dd + c * d2 - s
+    x2 = np.stack([k, 2 * c * dd, -c * dd * dd - s * d2], axis=-1)
+    n = np.stack([s, np.zeros_like(s), c], axis=-1)
+    return np.einsum("...i,...i->...", np.cross(x1, x2), n) / (radius * np.linalg.norm(x1, axis=-1) ** 3)
+
+
 def _rot(theta: float) -> np.ndarray:
     c, s = math.cos(theta), math.sin(theta)
     return np.array([[c, -s], [s, c]])
@@ -420,27 +449,21 @@ class _SphericalModel:
         self.sides = tuple(sides)
 
     def geometry(self, phi1: np.ndarray):
-        from .spherical import spherical_properties
-
         pair, R = self.pair, self.R
         phi2 = pair.phi2(phi1)
-        props = (spherical_properties(pair, "driver", n=8192), spherical_properties(pair, "driven", n=8192))
-
-        def kg(pr, x):  # geodesic curvature, periodic linear interpolation on 8192 samples
-            ang = np.append(pr.angle, TWO_PI)
-            return np.interp(np.mod(x, TWO_PI), ang, np.append(pr.geodesic_curvature, pr.geodesic_curvature[0]))
-
-        k1, k2 = kg(props[0], phi1), kg(props[1], phi2)
+        i, di = pair.ratio(phi1), pair.ratio.derivative(phi1, 1)
         d1 = pair.delta1(phi1)
         d2 = pair.shaft_angle - d1
-        dd1 = pair.ddelta1(phi1, 1)
-        dd2 = -dd1 * pair.ratio(phi1)                   # d delta2 / d phi2 = (d delta2 / d phi1) i
+        dd1, d2d1 = pair.ddelta1(phi1, 1), pair.ddelta1(phi1, 2)
+        dd2 = -dd1 * i                                   # d delta2 / d phi2, with d phi1 / d phi2 = i
+        d2d2 = -(d2d1 * i + dd1 * di) * i
         cp1 = np.column_stack([R * np.tan(d1), np.zeros_like(d1)])
         cp2 = np.column_stack([-R * np.tan(d2), np.zeros_like(d2)])
         rate1 = R * np.sqrt(dd1 * dd1 + np.sin(d1) ** 2)
         rate2 = R * np.sqrt(dd2 * dd2 + np.sin(d2) ** 2)
         self._delta1 = d1
-        return phi2, cp1, cp2, k1, k2, rate1, rate2, 1.0 / np.cos(d1) ** 2, 1.0 / np.cos(d2) ** 2
+        return (phi2, cp1, cp2, geodesic_curvature(d1, dd1, d2d1, R), geodesic_curvature(d2, dd2, d2d2, R),
+                rate1, rate2, 1.0 / np.cos(d1) ** 2, 1.0 / np.cos(d2) ** 2)
 
     def mapper(self, k: int, which: int):
         d = float(self._delta1[k])
@@ -453,6 +476,9 @@ class _SphericalModel:
 
         def f(xy, M2=M2, m3=m3, R=R):
             v = xy @ M2 + m3
+            if np.any(v[:, 2] <= 0.1 * R):
+                raise GearError("the meshing window reaches 84 deg from the contact direction, where the "
+                                "gnomonic projection fails; lower max_window")
             return R * v[:, :2] / v[:, 2:3]
 
         return f
@@ -585,7 +611,7 @@ def _simulate(model, n_angles: int, tolerance: float, max_window: float, name: s
         w_band = np.where(krel > 0, np.sqrt(2 * (h1 + h2) / np.where(krel > 0, krel, 1.0)) + m, np.inf)
     window = np.clip(np.maximum(w_zone, w_band), 0.0, max(max_window * m, w_zone))
     s1, s2 = model.sides
-    d_tol = 2e-4 / rate2                    # bisection tolerance on the driven angle (rad): 0.2 um of arc
+    d_tol = 4e-4 / rate2                    # bisection tolerance on the driven angle (rad): 0.4 um of arc
     push = tolerance / rate2                # extra turn that closes a gap of `tolerance` mm
     span = 0.5 * p / rate2                  # half a pitch: surely into the next flank
     clear = np.empty(n_angles)
@@ -719,4 +745,5 @@ __all__ = [
     "write_mesh_csv",
     "addendum_reach",
     "equivalent_contact_ratio",
+    "geodesic_curvature",
 ]
