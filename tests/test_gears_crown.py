@@ -53,6 +53,7 @@ def test_tooth_counts_module_and_cones(bevel):
     assert bevel.driven.teeth == 40
     for g, d, x in ((bevel.driver, d1, 0.3), (bevel.driven, math.pi / 2 - d1, -0.3)):
         assert g.module == pytest.approx(m, rel=1e-7)
+        assert np.allclose(np.arccos(g.pitch_curve[:, 2] / R), d, atol=1e-12)  # pitch cone
         ca = g.cone_angles()
         assert ca.max() == pytest.approx(d + (1 + x) * m / R, abs=1e-7)      # tip cone
         assert ca.min() == pytest.approx(d - (1.25 - x) * m / R, abs=2e-5)    # root cone

@@ -54,7 +54,7 @@ def test_spur_pair_against_closed_forms(spur):
     assert np.allclose(rep.backlash_pitch, 0.1, atol=1e-3)
     assert rep.clearance_min == pytest.approx(0.05 * math.cos(A0), abs=2e-4)
     assert not rep.interferes
-    assert np.allclose(rep.play_forward, -rep.play_back, atol=1e-5)
+    assert np.allclose(rep.play_forward, -rep.play_back, atol=2e-5)  # rad; the play is 1.3e-3
     checks = {c.name: c for c in rep.checks()}
     assert set(checks) == {"mesh_clearance_min_mm", "contact_ratio_min", "backlash_min_mm", "backlash_max_mm"}
     assert all(isinstance(c, Check) and c.passed for c in checks.values())

@@ -16,6 +16,13 @@ still need a shaper cutter (see :mod:`synthesis.gears.checks`).
 The cutter here has sharp tips (no tip fillet), so roots are trochoidal with a
 corner; tooth count and module: ``L = z p = z pi m`` for the pitch-curve length L.
 
+Profile shift x moves the rack's reference line out by ``x m`` and backlash j thickens
+the rack tooth so that each gear tooth is ``j/2`` thinner on the pitch curve
+(:class:`RackProfile`, ISO 21771): on a circle the tooth is ``m (pi/2 + 2 x tan alpha0) - j/2``
+thick, the tip at ``(1 + x) m`` and the root at ``(1.25 - x) m`` from the pitch circle, and
+the flank is still the involute of the base circle (checked by a test). The pair keeps its
+pitch curves as rolling curves, so its backlash is ``j - 2 m (x1 + x2) tan alpha0``.
+
 Worked example: a pitch curve 240 mm long with ``module_min = 2.5`` takes
 ``teeth_for_module(240, 2.5) = 30`` teeth of module 2.546 mm.
 """
