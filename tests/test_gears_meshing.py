@@ -171,3 +171,10 @@ def test_bad_input_is_refused(spur):
         simulate_spherical_mesh(tp)
     with pytest.raises(InputError, match="ToothedPair"):
         simulate_planar_mesh("gears")
+
+
+def test_zero_backlash_pair_touches_on_both_flanks():
+    tp = cut_planar_pair(planar_pair(1.0, 75.0), 30)
+    rep = simulate_planar_mesh(tp, n_angles=120)
+    assert abs(rep.clearance_min) < 1e-5 and np.all(np.abs(rep.backlash) < 1e-5)
+    assert all(c.passed for c in rep.checks())

@@ -205,8 +205,10 @@ class MeshReport:
         """Gear checks of the mesh (:class:`~synthesis.gears.checks.Check`):
 
         ``mesh_clearance_min_mm`` (>= -tolerance: no interference), ``contact_ratio_min``
-        (simulated local minimum, >= ``contact_ratio_limit``), ``backlash_min_mm`` (>= 0) and
-        ``backlash_max_mm`` (reported with the range).
+        (simulated local minimum over both driving sides, >= ``contact_ratio_limit``),
+        ``backlash_min_mm`` and ``backlash_max_mm`` (>= -tolerance, the range). A pair cut
+        with ``backlash = 0`` sits at about -3e-6 mm (the bisection's and the cut's rounding),
+        so it passes; a running pair wants a designed backlash of about 0.04 m.
         """
         tol = self.tolerance
         cr = self.contact_ratio_min
@@ -216,10 +218,10 @@ class MeshReport:
             Check("contact_ratio_min", cr, f">= {contact_ratio_limit:g}", cr >= contact_ratio_limit,
                   f"simulated, mean {self.contact_ratio_mean:.3f}; equivalent spur gears: min "
                   f"{self.contact_ratio_analytic_min:.3f}, mean {self.contact_ratio_analytic_mean:.3f}"),
-            Check("backlash_min_mm", self.backlash_min, ">= 0", self.backlash_min >= 0.0,
+            Check("backlash_min_mm", self.backlash_min, f">= {-tol:g}", self.backlash_min >= -tol,
                   f"circumferential, on the driven pitch curve; range {self.backlash_min:.4f} .. "
                   f"{self.backlash_max:.4f} mm"),
-            Check("backlash_max_mm", self.backlash_max, ">= 0", self.backlash_max >= 0.0,
+            Check("backlash_max_mm", self.backlash_max, f">= {-tol:g}", self.backlash_max >= -tol,
                   "largest circumferential backlash over the turn"),
         )
 
