@@ -158,9 +158,10 @@ class CodesignOptions:
     layout_rounds: int = 3
     second_arm: str = "half_period"
     ftol: float = 1e-9
+    workers: int = 1
 
     def __post_init__(self) -> None:
-        for name in ("starts", "maxiter", "samples", "gear_samples", "windows", "layout_rounds"):
+        for name in ("starts", "maxiter", "samples", "gear_samples", "windows", "layout_rounds", "workers"):
             v = getattr(self, name)
             if not (isinstance(v, (int, np.integer)) and v >= 1):
                 raise InputError(f"codesign option {name} = {v!r} must be a whole number >= 1")
@@ -247,6 +248,7 @@ class Evaluation:
     rate: np.ndarray
     lengths: tuple[float, float]
     modules: tuple[float, float]
+    hard: np.ndarray | None = None  # True for the gear rows held >= 0 but not maximised (module, compactness)
 
     @property
     def requirement_min(self) -> float:
@@ -254,7 +256,13 @@ class Evaluation:
 
     @property
     def gear_min(self) -> float:
-        return float(np.min(self.gears))
+        """The smallest gear margin that the max-min problem maximises (the hard rows are only held >= 0)."""
+        g = self.gears if self.hard is None else self.gears[~self.hard]
+        return float(np.min(g))
+
+    @property
+    def hard_min(self) -> float:
+        return float(np.min(self.gears[self.hard])) if self.hard is not None and self.hard.any() else math.inf
 
     @property
     def tau(self) -> float:
@@ -365,7 +373,15 @@ class CodesignProblem:
         self._memo: dict[bytes, Evaluation] = {}
         self._curves: dict[bytes, tuple] = {}
         self._jac: tuple[bytes, np.ndarray] | None = None
+        # the module rows (whole teeth make them small by construction: m is just above m_min) and the compactness
+        # row are constraints >= 0, not margins to maximise
+        self._hard = np.array([n.startswith("module_") or n == "box_drop" for n in self.gear_margin_names()])
         self.teeth = teeth  # None: relaxed (module_min, continuous tooth counts) until rounded by whole_teeth()
+
+    def __getstate__(self):  # the caches stay behind when a problem goes to a worker process
+        state = dict(self.__dict__)
+        state["_memo"], state["_replayers"], state["_curves"], state["_jac"] = {}, {}, {}, None
+        return state
 
     # -- packing ------------------------------------------------------------------
     def initial(self) -> np.ndarray:
@@ -514,9 +530,9 @@ class CodesignProblem:
                 out.append(v.reshape(nw, -1).min(axis=1))
         for p in range(2):
             d, v = train.gears[2 * p], train.gears[2 * p + 1]
-            rd = np.where(np.abs(d.curvature) > 1e-6, 1.0 / np.where(d.curvature == 0, 1.0, d.curvature), 1e6)
-            rv = np.where(np.abs(v.curvature) > 1e-6, 1.0 / np.where(v.curvature == 0, 1.0, v.curvature), 1e6)
-            eps = equivalent_contact_ratio(rd, rv, mods[p], a0, lim.addendum, (shifts[2 * p], shifts[2 * p + 1]))
+            h1 = (lim.addendum + shifts[2 * p]) * mods[p]
+            h2 = (lim.addendum + shifts[2 * p + 1]) * mods[p]
+            eps = equivalent_contact_ratio(d.curvature, v.curvature, h1, h2, mods[p], a0)
             out.append((eps / lim.contact_ratio_min - 1.0).reshape(nw, -1).min(axis=1))
             out.append(np.array([mods[p] / lim.module_min - 1.0 if teeth is not None else 10.0]))
         return np.concatenate(out), lengths, mods
@@ -603,7 +619,7 @@ class CodesignProblem:
             rate = np.full(self.opts.windows, -1.0)
             lengths, mods = (math.nan, math.nan), (math.nan, math.nan)
         ev = Evaluation(requirement_names=self.tunable, requirements=req, gears=gm, rate=rate, lengths=lengths,
-                        modules=mods)
+                        modules=mods, hard=self._hard)
         if len(self._memo) > 512:
             self._memo.clear()
         self._memo[key] = ev
@@ -649,9 +665,12 @@ class CodesignProblem:
         return self.s * np.diff(X) - math.radians(self.opts.min_node_gap_deg)
 
     def binding(self, ev: Evaluation, tau: float, tol: float = 1e-3) -> tuple[str, ...]:
+        """The constraints at the optimum's smallest margin (within ``tol``): requirements first, then gear margins;
+        the hard rows (module, compactness) when they are at zero."""
         out = [n for n, v in zip(ev.requirement_names, ev.requirements) if v <= tau + tol]
         names = self.gear_margin_names()
-        out += sorted({n for n, v in zip(names, ev.gears) if v <= tau + tol})
+        out += sorted({n for n, v, h in zip(names, ev.gears, self._hard) if (v <= tau + tol and not h)
+                       or (h and v <= tol)})
         return tuple(out)
 
     # -- solving ----------------------------------------------------------------------
@@ -665,6 +684,7 @@ class CodesignProblem:
         # tau enters the requirement rows (max-min) or only the gear rows (epsilon-constraint)
         tau_rows = np.zeros(self.margins(z0).size)
         tau_rows[nr if epsilon is not None else 0:nr + ng] = 1.0
+        tau_rows[nr:nr + ng][self._hard] = 0.0
         shift = np.zeros_like(tau_rows)
         if epsilon is not None:
             shift[:nr] = epsilon
@@ -761,28 +781,42 @@ def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criter
             raise InputError(f"the warm start is for mechanism {warm_start.mechanism + 1}, which is not among those "
                              "to try")
         mech_list, curves, planes = [mech_list[keep[0]]], [curves[keep[0]]], [planes[keep[0]]]
-    total_solves = len(mech_list) * (o.starts * len(o.start_apex_offsets) if warm_start is None else 1)
-    done = 0
-    best = None
-    per_mech = []
-    evaluations = 0
-    messages = []
+    problems, jobs = [], []
     for (idx, mech), curve, d0 in zip(mech_list, curves, planes):
-        depth = 25.0
-        prob = CodesignProblem(mech, curve, scene, criteria, limits, o, index=idx, depth=depth, plane_n=d0,
+        prob = CodesignProblem(mech, curve, scene, criteria, limits, o, index=idx, depth=25.0, plane_n=d0,
                                apex_offset=0.0 if warm_start is None else warm_start.apex_offset,
                                teeth=None if warm_start is None else (warm_start.planar_teeth,
                                                                         warm_start.bevel_teeth))
+        problems.append(prob)
         zs = [prob.vector(warm_start)] if warm_start is not None else prob.starts(rng, o.starts)
-        cand = None
-        for z0 in zs:
-            z, tau, sol = prob.solve(z0)
-            done += 1
+        jobs += [(len(problems) - 1, z0) for z0 in zs]
+    total_solves = len(jobs)
+    outcomes = []
+    if o.workers > 1 and len(jobs) > 1:
+        from .pool import process_pool
+
+        with process_pool(min(o.workers, len(jobs))) as ex:
+            futures = [ex.submit(_solve_job, problems[j], z0) for j, z0 in jobs]
+            for k, fut in enumerate(futures):
+                outcomes.append(fut.result())
+                if progress is not None:
+                    progress(k + 1, total_solves, f"mechanism {problems[jobs[k][0]].index + 1}: "
+                                                  f"tau {outcomes[-1][1]:+.4f}")
+    else:
+        for k, (j, z0) in enumerate(jobs):
+            outcomes.append(_solve_job(problems[j], z0))
             if progress is not None:
-                progress(done, total_solves, f"mechanism {idx + 1}: tau {tau:+.4f}")
-            if cand is None or tau > cand[1] + 1e-12:
-                cand = (z, tau, sol)
-        z, tau, sol = cand
+                progress(k + 1, total_solves, f"mechanism {problems[j].index + 1}: tau {outcomes[-1][1]:+.4f}")
+    best = None
+    per_mech = []
+    evaluations = sum(out[4] for out in outcomes)
+    messages = []
+    for j, prob in enumerate(problems):
+        mine = [out for (jj, _), out in zip(jobs, outcomes) if jj == j]
+        z, tau, message, nit, _ = max(mine, key=lambda out: out[1])  # the first of equals: deterministic
+        idx = prob.index
+        sol_message, sol_nit = message, nit
+        c_rounds = prob.count
         # rounds: whole tooth counts for the final lengths, and the real build's sphere radius
         for _ in range(o.layout_rounds):
             p = prob.point(z)
@@ -797,13 +831,14 @@ def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criter
             prob.teeth = new_teeth
             prob._memo.clear()
             z, tau, sol = prob.solve(z, maxiter=max(20, o.maxiter // 3))
+            sol_message, sol_nit = sol.message, sol.nit
         ev = prob.evaluate(z)
-        evaluations += prob.count
+        evaluations += prob.count - c_rounds
         per_mech.append((idx, float(tau)))
-        messages.append(f"mechanism {idx + 1}: {sol.message} ({sol.nit} iterations)")
+        messages.append(f"mechanism {idx + 1}: {sol_message} ({sol_nit} iterations)")
         if best is None or tau > best[2] + 1e-12:
-            best = (prob, z, tau, ev, sol)
-    prob, z, tau, ev, sol = best
+            best = (prob, z, tau, ev, sol_message)
+    prob, z, tau, ev, last_message = best
     point = prob.point(z)
     feasible = tau >= 0.0
     binding = prob.binding(ev, tau)
@@ -813,8 +848,15 @@ def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criter
                f"limited by {', '.join(binding[:6])}; kept the design with the least uniform relaxation. " + msg)
     return CodesignResult(point=point, evaluation=ev, tau=float(tau), feasible=bool(feasible), binding=binding,
                           per_mechanism=tuple(per_mech), starts=total_solves, evaluations=evaluations,
-                          elapsed_s=time.perf_counter() - t_start, success=bool(sol.success), message=msg,
+                          elapsed_s=time.perf_counter() - t_start, success=bool(feasible), message=msg,
                           options=o, depth=prob.depth, problem=prob)
+
+
+def _solve_job(problem: CodesignProblem, z0):
+    """One SLSQP start (a job of :func:`codesign`, run here or in a worker): ``(z, tau, message, nit, evaluations)``."""
+    c0 = problem.count
+    z, tau, sol = problem.solve(z0)
+    return z, float(tau), str(sol.message), int(sol.nit), int(problem.count - c0)
 
 
 def pareto_front(problem: CodesignProblem, z_opt, epsilons, *, maxiter: int = 60, progress=None) -> list[ParetoPoint]:

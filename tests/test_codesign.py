@@ -115,12 +115,13 @@ def test_check_formulas_against_closed_forms():
     assert float(tip_thickness(25.0, 2.5, 0.0, a20)) == pytest.approx(expected, rel=1e-12)
     assert float(tip_thickness(25.0, 2.5, 0.0, a20)) == pytest.approx(1.737, abs=2e-3)
     # contact ratio of two 20-tooth gears (1.557 in every gear table) and of an internal pair
-    assert float(equivalent_contact_ratio(25.0, 25.0, 2.5, a20)) == pytest.approx(1.557, abs=2e-3)
+    assert float(equivalent_contact_ratio(1 / 25.0, 1 / 25.0, 2.5, 2.5, 2.5, a20)) == pytest.approx(1.557, abs=2e-3)
     r1, r2, m = 25.0, 60.0, 2.5
-    internal = (math.sqrt((r1 + m) ** 2 - (r1 * math.cos(a20)) ** 2) - math.sqrt((r2 - m) ** 2 - (r2 * math.cos(a20)) ** 2)
-                + (r2 - r1) * math.sin(a20)) / (math.pi * m * math.cos(a20))
-    assert float(equivalent_contact_ratio(r1, -r2, m, a20)) == pytest.approx(internal, rel=1e-12)
-    assert float(equivalent_contact_ratio(-r2, r1, m, a20)) == pytest.approx(internal, rel=1e-12)
+    pinion = math.sqrt((r1 + m) ** 2 - (r1 * math.cos(a20)) ** 2) - r1 * math.sin(a20)
+    ring = r2 * math.sin(a20) - math.sqrt((r2 - m) ** 2 - (r2 * math.cos(a20)) ** 2)
+    ring = min(ring, r1 * math.sin(a20))  # the ring's tip may not pass the pinion's interference point
+    internal = (pinion + ring) / (math.pi * m * math.cos(a20))
+    assert float(equivalent_contact_ratio(1 / r1, -1 / r2, m, m, m, a20)) == pytest.approx(internal, rel=1e-12)
 
 
 def test_tip_thickness_formula_matches_a_simulated_rack_cut():

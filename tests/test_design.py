@@ -28,15 +28,19 @@ def variant(text: str = BUNDLED, **subs: tuple[str, str]) -> str:
     return text
 
 
-#: The bundled design, cheaper: one tuning start on 120 samples, 360 samples per turn, PNG only.
+WARM = files("synthesis") / "data" / "wpst_codesign.json"
+#: The bundled design, cheaper: one tuning start on 120 samples, 360 samples per turn, PNG only, a
+#: two-point trade-off front; the co-design warm-starts from the bundled cache (by its absolute path).
 FAST = variant(tuning=("starts = 4\nsamples = 360", "starts = 1\nsamples = 120\nmaxiter = 40"),
                motion=("samples = 1440", "samples = 360"), frames=("frames = 120", "frames = 12"),
-               figs=('figures = ["png", "svg"]', 'figures = ["png"]'))
-#: Cheaper still: no tuning (requirement 3 then fails and is waived), no gears, no comparison.
+               figs=('figures = ["png", "svg"]', 'figures = ["png"]'),
+               pareto=("pareto_points = 5", "pareto_points = 2"),
+               warm=('warm_start = "wpst_codesign.json"', f'warm_start = "{WARM}"'))
+#: Cheaper still: no tuning (requirements then fail and are waived), no gears (so no co-design), no comparison.
 CHEAP = variant(FAST, tuning=("enabled = true\nseed = 0", "enabled = false\nseed = 0"),
                 gears=("[gears]\nenabled = true", "[gears]\nenabled = false"),
                 compare=('compare_with = "seed002"', 'compare_with = "none"'),
-                waive=('waive = ["pushing_angle"]', 'waive = ["pushing_angle", "clamping_lateral_displacement"]'))
+                waive=('waive = []', 'waive = ["clamping_lateral_displacement", "arm_clearance", "box_clearance"]'))
 
 _RUNS: dict = {}
 
@@ -72,8 +76,9 @@ def test_writes_every_output(fast):
     names = {p.name for p in out.iterdir()}
     need = {"report.html", "result.json", "mechanism.urdf", "scene.html", "trajectory.png", "displacement.png",
             "ratio.png", "pitch_curves.png", "gear_stage1_planar_pitch.csv", "gear_stage2_nonconical_pitch.csv",
-            "gear_stage1_planar.dxf", "gear_sun.stl", "gear_I.stl", "gear_II_pitch_band.stl",
-            "gear_planet_pitch_band.stl"}
+            "gear_stage1_planar.dxf", "gear_sun.stl", "gear_I.stl", "gear_II.stl", "gear_planet.stl",
+            "gear_stage1_planar_mesh.csv", "gear_stage2_nonconical_mesh.csv", "codesign.json", "codesign_pareto.png",
+            "codesign_margins.png"}
     assert need <= names
     assert _leftovers(out.parent) == []
     assert sorted(json.loads((out / "result.json").read_text())["files"]) == sorted(names)
@@ -94,7 +99,10 @@ def test_result_json_has_the_keys_of_design_md(fast):
     assert [g["name"] for g in doc["gears"]][:2] == ["stage1_planar", "stage2_nonconical"]
     for g in doc["gears"]:
         for c in g["checks"]:
-            assert set(c) == {"name", "value", "limit", "pass"}
+            assert set(c) == {"name", "value", "limit", "pass", "margin"}
+    assert doc["requirements_passed"] is all(r["pass"] for r in doc["requirements"])
+    assert doc["requirements_waived"] == []
+    assert set(doc["codesign"]) >= {"tau", "feasible", "binding", "point", "pareto", "sequential"}
     assert doc["reproduction"] and all({"quantity", "paper", "ours", "reproduced", "note"} <= set(r)
                                        for r in doc["reproduction"])
 
@@ -123,9 +131,12 @@ def test_requirements_fixed_by_the_poses_match_the_raw_matrices(fast):
         T = [np.array(e["matrix"]) for e in tomllib.load(fh)["poses"]]
     assert rows["lateral_offset"]["value"] == pytest.approx(abs(T[2][2, 3] - T[0][2, 3]), abs=1e-9)  # |z8 - z1|
     assert rows["clamping_angle"]["value"] == pytest.approx(9.44, abs=0.006)  # Table 2
-    assert rows["pushing_angle"]["pass"] is False and rows["pushing_angle"]["waived"] is True
+    # alpha3 with the definition of alpha1: |psi| at T3 (the paw yaw, atan2(R10, R00)), nothing waived
+    psi3 = math.degrees(math.atan2(T[2][1, 0], T[2][0, 0]))
+    assert rows["pushing_angle"]["value"] == pytest.approx(abs(psi3), abs=2e-3)  # the printed matrix's rounding
+    assert rows["pushing_angle"]["pass"] is True and rows["pushing_angle"]["waived"] is False
     assert rows["pushing_angle"]["set_by"] == "key poses"
-    assert all(r["pass"] for name, r in rows.items() if name != "pushing_angle")
+    assert all(r["pass"] for r in rows.values())
 
 
 def test_reproduction_table(fast):
@@ -157,11 +168,15 @@ def test_gear_files_read_back(fast):
     assert np.all(body[:, header.index(next(h for h in header if "radius" in h))] > 0)
     doc = ezdxf.readfile(out / "gear_stage1_planar.dxf")
     assert len(doc.modelspace().query("LWPOLYLINE")) >= 2
-    for name in ("gear_sun.stl", "gear_I.stl", "gear_II_pitch_band.stl", "gear_planet_pitch_band.stl"):
+    for name in ("gear_sun.stl", "gear_I.stl", "gear_II.stl", "gear_planet.stl"):
         mesh = trimesh.load(out / name)
-        assert mesh.is_watertight, name
-    gt = json.loads((out / "result.json").read_text())["gear_train"]
-    assert gt["centre_distance_mm"] == pytest.approx(result.mechanism.L1, rel=1e-6)  # apex at P1: a = L1
+        assert mesh.is_watertight and mesh.is_volume, name
+    doc = json.loads((out / "result.json").read_text())
+    gt = doc["gear_train"]
+    # the planar centre distance: the intermediate shaft through the apex, parallel to F (synthesis.gears.train)
+    t = gt["apex_offset_mm"]
+    L1, alpha = doc["mechanism"]["L1"], math.radians(doc["mechanism"]["alpha_deg"])
+    assert gt["centre_distance_mm"] == pytest.approx(math.hypot(L1, t * math.sin(alpha)), rel=1e-6)
 
 
 def test_report_has_figures_tables_and_the_reproduction_section(fast):
@@ -169,7 +184,7 @@ def test_report_has_figures_tables_and_the_reproduction_section(fast):
     html = (out / "report.html").read_text(encoding="utf-8")
     for png in ("trajectory.png", "displacement.png", "ratio.png", "pitch_curves.png"):
         assert f'<img src="{png}"' in html and (out / png).is_file()
-    for heading in ("2. Mechanism", "4. Requirements", "5. Gear train and its checks",
+    for heading in ("2. Mechanism", "4. Requirements", "5. Gear train and its checks", "5a. Co-design",
                     "6. What reproduced from the paper and what did not"):
         assert heading in html
     assert "stage1_planar" in html and "undercut_driver_mm" in html
@@ -230,17 +245,19 @@ BAD = {
                                  ["synthesis.plane_n_mm = -493.485", "+-50 mm", "[439.5"]),
     "plane N not a number": (variant(FAST, a=("plane_n_mm = 493.4847", 'plane_n_mm = "high"')),
                              ["synthesis.plane_n_mm", "\"tip\""]),
-    "requirement fixed by the poses": (variant(FAST, a=('waive = ["pushing_angle"]', "waive = []")),
-                                       ["requirements.pushing_range_deg", "pushing_angle is 69.37",
-                                        "fixed by the key poses", "pushing_offset_deg = 0", "requirements.waive"]),
-    "requirement out of reach after tuning": (
-        variant(FAST, a=("height_min_mm = 250.0", "height_min_mm = 800.0"), b=("maxiter = 40", "maxiter = 15")),
+    "requirement fixed by the poses": (variant(FAST, a=("pushing_range_deg = [45.0, 65.0]",
+                                                        "pushing_range_deg = [60.0, 65.0]")),
+                                       ["requirements.pushing_range_deg", "pushing_angle is 54.37",
+                                        "fixed by the key poses", "requirements.waive"]),
+    "requirement out of reach after tuning (no co-design)": (
+        variant(FAST, a=("height_min_mm = 250.0", "height_min_mm = 800.0"), b=("maxiter = 40", "maxiter = 15"),
+                c=("[codesign]\n", "[codesign]\nenabled = false\n"), d=("\nenabled = true\nmechanisms", "\nmechanisms")),
         ["requirements.height_min_mm = 800.0", "trajectory_height is", "still failing after tuning", "lower it"]),
     "unknown kind": (variant(FAST, a=('kind = "spatial_2r"', 'kind = "four_bar"')),
                      ["kind = \"four_bar\"", "'spatial_2r'", "'differential_bezier'"]),
     "mechanism that does not exist": (variant(FAST, a=("mechanism = 1 ", "mechanism = 3 ")),
                                       ["synthesis.mechanism = 3", "choose 1..2"]),
-    "waived name unknown": (variant(FAST, a=('waive = ["pushing_angle"]', 'waive = ["pushing_angel"]')),
+    "waived name unknown": (variant(FAST, a=('waive = []', 'waive = ["pushing_angel"]')),
                             ["requirements.waive", "did you mean 'pushing_angle'"]),
     "not TOML": ("kind = \n", ["not valid TOML"]),
     "no poses": (FAST[:FAST.index("[[poses]]")] + FAST[FAST.index("[synthesis]"):], ["no key poses", "[[poses]]"]),
@@ -336,6 +353,7 @@ def test_differential_bezier_goes_to_synthesis_trains(tmp_path, monkeypatch):
 
 def test_docs_list_every_key_of_the_design_file():
     from synthesis.design import SCHEMA
+    from synthesis.design.spec import schema_markdown
 
     doc = (Path(__file__).resolve().parents[1] / "docs" / "design_and_viz.md").read_text(encoding="utf-8")
     for section, keys in SCHEMA.items():
@@ -343,6 +361,8 @@ def test_docs_list_every_key_of_the_design_file():
             assert f"`[{section}]`" in doc, section
         for name in keys:
             assert f"| `{name}` |" in doc, f"{section}.{name}"
+    # the tables are the schema's own text (type, default, meaning): regenerate them with schema_markdown()
+    assert schema_markdown() in doc
 
 
 def test_tune_in_process_gives_the_design_runs_nodes_to_1e_9(fast, tmp_path):
@@ -356,11 +376,11 @@ def test_tune_in_process_gives_the_design_runs_nodes_to_1e_9(fast, tmp_path):
 
     _, out = fast
     doc = json.loads((out / "result.json").read_text())
-    cli = np.array([n["theta2_deg"] for n in doc["curve"]["after"]])
+    cli = np.array(doc["codesign"]["sequential"]["curve_theta2_deg"])  # the tuned curve the co-design compares with
     (tmp_path / "fast.toml").write_text(FAST, encoding="utf-8")
     spec = load_design(tmp_path / "fast.toml")
     m = synthesize(spec.poses).mechanisms[0]
     plane_n = float(spec.synthesis["plane_n_mm"])
-    t = tune(m.mechanism, linear_law_curve(m.joint_angles), default_scene(m.mechanism.T1),
-             options=spec.tuning_options(plane_n))
+    t = tune(m.mechanism, linear_law_curve(m.joint_angles, degree=spec.motion["degree"]),
+             default_scene(m.mechanism.T1), options=spec.tuning_options(plane_n))
     assert np.max(np.abs(np.degrees(t.after.curve.theta2) - cli)) < 1e-9

@@ -60,7 +60,7 @@ def test_spur_pair_against_closed_forms(spur):
     assert all(isinstance(c, Check) and c.passed for c in checks.values())
     assert checks["contact_ratio_min"].value == rep.contact_ratio_min
     rows = rep.check_rows()
-    assert all(set(r) == {"name", "value", "limit", "pass"} for r in rows)
+    assert all(set(r) == {"name", "value", "limit", "pass", "margin"} for r in rows)
 
 
 def test_shifted_unequal_spur_pair():

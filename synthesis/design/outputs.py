@@ -113,6 +113,7 @@ class DesignResult:
                 "pareto": [{"epsilon": q.epsilon, "requirement_margin": q.requirement_margin, "gear_margin": q.gear_margin,
                             "binding_requirement": q.binding_requirement} for q in cd.pareto],
                 "sequential": {"mechanism": seq_m.index + 1, "plane_n_mm": seq_m.plane_n,
+                               "curve_theta2_deg": np.degrees(seq_m.curve.theta2).tolist(),
                                "requirements": req_rows(seq_m.table),
                                "gears": [] if seq is None else seq.rows(),
                                "note": "seed 002's sequential method: the curve tuned for the requirements alone, "
@@ -209,8 +210,19 @@ def _write_gear_files(out: Path, stage: "GearStage", g: dict) -> list[Path]:
             mesh = extrude_polygon(Polygon(pts), g["planar_face_width_mm"])
             files.append(_write_bytes_atomic(out / f"{name}.stl", mesh.export(file_type="stl")))
     bw = g["bevel_face_width_mm"]
-    files.append(write_band_stl(out / "gear_II_pitch_band.stl", stage.bevel.driver_points(1024), bw, 1.0))
-    files.append(write_band_stl(out / "gear_planet_pitch_band.stl", stage.bevel.driven_points(1024), bw, 1.0))
+    bt = getattr(stage, "bevel_toothed", None)
+    if bt is not None:
+        from ..gears.crown import write_spherical_gear_stl
+
+        files.append(write_spherical_gear_stl(out / "gear_II.stl", bt.driver))
+        files.append(write_spherical_gear_stl(out / "gear_planet.stl", bt.driven))
+    else:
+        files.append(write_band_stl(out / "gear_II_pitch_band.stl", stage.bevel.driver_points(1024), bw, 1.0))
+        files.append(write_band_stl(out / "gear_planet_pitch_band.stl", stage.bevel.driven_points(1024), bw, 1.0))
+    for rep in getattr(stage, "meshes", ()):
+        from ..gears.meshing import write_mesh_csv
+
+        files.append(write_mesh_csv(out / f"gear_{rep.name}_mesh.csv", rep))
     return [Path(f) for f in files]
 
 

@@ -92,15 +92,15 @@ SCHEMA: dict[str, dict[str, Key]] = {
                             "seed002: add the table of what reproduces from the paper (needs the paper's poses)"),
         "units": Key(("mm", "cm", "m"), "mm", "unit of the inline poses' positions"),
         "poses_file": Key("str", None, "a poses file (TOML/JSON, DESIGN.md format), relative to this file; "
-                                       "instead of inline [[poses]]"),
-        "poses": Key("poses", None, "inline key poses: [[poses]] tables with name and matrix (4x4, row-major)"),
+                                       "instead of inline `[[poses]]`"),
+        "poses": Key("poses", None, "inline key poses: `[[poses]]` tables with name and matrix (4x4, row-major)"),
     },
     "synthesis": {
         "seed": Key("int", 0, "seed of the homotopy"),
         "method": Key(("parameter", "multihomogeneous"), "parameter", "homotopy start system"),
         "mechanism": Key("int", 1, "which mechanism, numbered from 1 as `synthesis solve` prints them",
                          _at_least(1)),
-        "plane_n_mm": Key("float|tip", "tip", "plane N: distance along F from B (mm), or \"tip\" for the plane "
+        "plane_n_mm": Key("float|tip", "tip", "plane N: distance along F from B (mm), or `\"tip\"` for the plane "
                                               "through the tip at pose 1"),
         "plane_n_window_mm": Key("float", 50.0, "plane N must lie within this distance of the tip at pose 1 "
                                                 "(seed 002 §4.1: +-50 mm)", _pos),
@@ -170,7 +170,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "max_pressure_deviation_deg": Key("float", 30.0, "largest swing of the working pressure angle (check)",
                                           _pos),
         "shaper_teeth": Key("int", 20, "teeth of the shaper cutter for concave stretches (check: its pitch radius "
-                                       "must stay below their |radius of curvature|)", _at_least(6)),
+                                       "must stay below their radius of curvature)", _at_least(6)),
         "tip_thickness_min": Key("float", 0.25, "least tooth thickness at the tip, a coefficient of the module "
                                                 "(check)", _pos),
         "contact_ratio_min": Key("float", 1.2, "least contact ratio of each pair (check)", _pos),
@@ -198,6 +198,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "box_drop_max_mm": Key("float", 60.0, "the gear box may sit at most this far below the highest place the "
                                               "arm allows (a compact carrier at plane N, seed 002 §4.1)", _nonneg),
         "pareto_points": Key("int", 5, "points of the requirement/gear trade-off front (0: none)", _nonneg),
+        "workers": Key("int", 2, "processes for the SLSQP starts (1: in this process)", _at_least(1)),
         "warm_start": Key("str", "", "codesign.json of an earlier run (relative to this file) to start from: "
                                      "one start, its mechanism only"),
     },
@@ -404,7 +405,7 @@ class DesignSpec:
                                start_apex_offsets=tuple(c["start_apex_offsets_mm"]),
                                shift_range=tuple(c["shift_range"]), box_drop_max=c["box_drop_max_mm"],
                                plane_n_window=self.synthesis["plane_n_window_mm"], min_rate=self.tuning["min_rate"],
-                               second_arm=self.motion["second_arm"])
+                               second_arm=self.motion["second_arm"], workers=c["workers"])
 
     def criteria(self):
         """The :class:`synthesis.motion.Criteria` of ``[requirements]``."""
@@ -449,6 +450,50 @@ class DesignSpec:
                 "requirements": dict(self.requirements), "tuning": dict(self.tuning), "gears": dict(self.gears),
                 "dynamics": dict(self.dynamics or {}), "codesign": dict(self.codesign or {}),
                 "output": dict(self.output)}
+
+
+#: Lines shown under a section's heading in :func:`schema_markdown`.
+SECTION_NOTES = {
+    "dynamics": "Inverse dynamics at operating speed, tooth loads and gear stresses (`synthesis.dynamics`; the model "
+                "and\nits limits are in [dynamics.md](dynamics.md)).",
+    "codesign": "The curve and the gear train chosen together, every gear check a constraint (`synthesis.codesign`; "
+                "the\nmodel, its variables and its results are in [codesign.md](codesign.md)).",
+}
+
+
+def _type_text(key: Key) -> str:
+    k = key.kind
+    if isinstance(k, tuple):
+        return "string: " + " \\| ".join(f'`"{c}"`' for c in k)
+    return {"str": "string", "bool": "boolean", "int": "integer", "float": "number", "float|tip": 'number or `"tip"`',
+            "float2": "[number, number]", "int2": "[integer, integer]", "str_list": "list of strings",
+            "float_list": "list of numbers", "turns": 'integer `1` or string `"1/n"`',
+            "poses": "array of tables"}[k]
+
+
+def _default_text(v) -> str:
+    if v is None:
+        return "(none)"
+    if isinstance(v, bool):
+        return f"`{str(v).lower()}`"
+    if isinstance(v, str):
+        return f'`"{v}"`'
+    return f"`{json.dumps(v)}`"
+
+
+def schema_markdown() -> str:
+    """The "Every key" tables of docs/design_and_viz.md, made from :data:`SCHEMA` (a test holds the doc to it)."""
+    out = []
+    for sec, keys in SCHEMA.items():
+        out.append("#### Top level" if not sec else f"#### `[{sec}]`")
+        out.append("")
+        if sec in SECTION_NOTES:
+            out += [SECTION_NOTES[sec], ""]
+        out += ["| key | type | default | meaning |", "|---|---|---|---|"]
+        for name, key in keys.items():
+            out.append(f"| `{name}` | {_type_text(key)} | {_default_text(key.default)} | {key.help} |")
+        out.append("")
+    return "\n".join(out)
 
 
 def _read_mapping(source) -> tuple[dict, str, Path]:

@@ -247,19 +247,41 @@ def gear_stage(spec: DesignSpec, sm, curve, options, progress: Progress | None =
 
 
 def _teeth_and_mesh(stage: GearStage, spec: DesignSpec) -> tuple[GearStage, list[str]]:
-    """Cut the planar teeth (rack cutter, profile shifts of the design)."""
+    """Cut the teeth of all four gears (rack cutter on the planar pair, crown rack on the sphere; the design's
+    profile shifts, ``[gears] backlash_mm``) and simulate both meshes over a whole turn; the meshing checks join
+    each pair's group (:mod:`synthesis.gears.meshing`)."""
+    from ..gears.checks import GearChecks
+    from ..gears.crown import cut_spherical_pair
+    from ..gears.meshing import simulate_mesh
     from ..gears.teeth import cut_planar_pair
 
     g = spec.gears
+    d = stage.design
     notes: list[str] = []
+    bore = float(d.options.bore_radius) if d is not None else None
+    kw = dict(module_min=g["module_min_mm"], pressure_angle_deg=g["pressure_angle_deg"], backlash=g["backlash_mm"],
+              bore_radius=bore)
+    toothed = bevel = None
+    meshes = []
     try:
-        toothed = cut_planar_pair(stage.planar, int(stage.planar_teeth[0]), module_min=g["module_min_mm"],
-                                  pressure_angle_deg=g["pressure_angle_deg"])
-        stage = dataclasses.replace(stage, toothed=toothed)
+        toothed = cut_planar_pair(stage.planar, int(stage.planar_teeth[0]),
+                                  profile_shift=d.planar_profile_shift if d is not None else (0.0, 0.0), **kw)
+        bevel = cut_spherical_pair(stage.bevel, int(stage.bevel_teeth[0]), face_width=g["bevel_face_width_mm"],
+                                   profile_shift=d.bevel_profile_shift if d is not None else (0.0, 0.0), **kw)
     except (GearError, InputError, AttributeError, ValueError) as exc:
-        notes.append(f"planar teeth not cut ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); "
-                     "the gear DXF/STL files hold the pitch curves only")
-    return stage, notes
+        notes.append(f"teeth not cut ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); "
+                     "the gear files hold the pitch curves only")
+    limit = g["contact_ratio_min"]
+    groups = list(stage.checks)
+    for tp, group in ((toothed, "stage1_planar"), (bevel, "stage2_nonconical")):
+        if tp is None:
+            continue
+        rep = simulate_mesh(tp, name=group)
+        meshes.append(rep)
+        groups = [GearChecks(gear=x.gear, checks=x.checks + rep.checks(contact_ratio_limit=limit))
+                  if x.gear == group else x for x in groups]
+    return dataclasses.replace(stage, toothed=toothed, bevel_toothed=bevel, meshes=tuple(meshes),
+                               checks=tuple(groups)), notes
 
 
 def codesign_stage(spec: DesignSpec, res, own: MotionStage, progress: Progress | None = None) -> CodesignStage:

@@ -19,11 +19,11 @@ Every check is a :class:`Check`; :meth:`GearChecks.rows` lists them as
   ``s_a = 2 r_a (s/(2 rho) + inv alpha0 - inv alpha_a)``, ``s = m (pi/2 + 2 x tan alpha0)``,
   ``r_a = rho + (ha* + x) m``, ``cos alpha_a = rho cos alpha0 / r_a`` (ISO 21771 / Niemann);
   limit ``0.25 m`` (a pointed tooth breaks; the usual guideline is 0.2-0.4 m).
-* ``contact_ratio_equivalent_<pair>`` (pair checks): the smallest transverse contact ratio of the
+* ``contact_ratio_equivalent`` (pair checks): the smallest transverse contact ratio of the
   equivalent spur gears at the contact point over a turn, whose pitch radii are the two pitch
-  curves' radii of curvature there (an internal gear where one is concave; Litvin's
-  approximation for non-circular gears): ``[sqrt(ra1^2 - rb1^2) + sqrt(ra2^2 - rb2^2) -
-  (rho1 + rho2) sin alpha0] / (pi m cos alpha0)``; limit 1.2.
+  curves' radii of curvature there (an internal gear where one is concave, a rack where it is
+  straight; Litvin's approximation for non-circular gears), :func:`equivalent_contact_ratio`;
+  limit 1.2. The meshing simulation (:mod:`synthesis.gears.meshing`) measures it on the cut teeth.
 * ``concave_<gear>_mm``: a concave stretch can be cut only by a shaper whose pitch
   radius is below its |rho|; value = smallest concave |rho| (inf if convex), limit
   = shaper pitch radius ``z_c m / 2`` (``z_c = 20`` by default).
@@ -172,33 +172,41 @@ def tip_thickness(rho, module: float, profile_shift: float, pressure_angle: floa
     return 2.0 * ra * (s / (2.0 * rho) + involute(a0) - involute(aa))
 
 
-def equivalent_contact_ratio(rho1, rho2, module: float, pressure_angle: float, addendum: float = 1.0,
-                             profile_shift=(0.0, 0.0)):
-    """Transverse contact ratio of the equivalent spur gears of pitch radii ``rho1``, ``rho2`` (mm; signed radii
-    of curvature of the two pitch curves at their contact, > 0 convex; one concave: an internal gear).
+# -----------------------------------------------------------------------------
+def addendum_reach(h, kappa, alpha: float) -> np.ndarray:
+    """Distance (mm) along the line of action from the pitch point to where a gear's tip meets it.
 
-    External: ``[sqrt(ra1^2 - rb1^2) + sqrt(ra2^2 - rb2^2) - (rho1 + rho2) sin a] / (pi m cos a)``; internal
-    (``rho2 < 0``, ring radius ``|rho2| > rho1``): ``[sqrt(ra1^2 - rb1^2) - sqrt(ra2^2 - rb2^2) + (|rho2| - rho1)
-    sin a] / (pi m cos a)`` with the ring's tips at ``|rho2| - (ha* + x2) m``. Two circles of 20 teeth, m = 2.5,
-    20 deg: 1.56 (ISO 21771).
+    ``h`` the addendum (mm), ``kappa`` the signed curvature of the equivalent gear's
+    pitch circle (1/mm, < 0 internal, 0 rack), ``alpha`` the pressure angle. From
+    ``t = sqrt((rho + h)^2 - rho^2 cos^2 a) - rho sin a`` (external), rationalised so one
+    formula holds for every sign of kappa: ``t = (2h + h^2 kappa) / (sin a + sqrt(sin^2 a + 2 h kappa
+    + h^2 kappa^2))``. Examples (a = 20 deg, h = 2.5 mm): rho = 37.5 mm gives 6.1017 mm, a rack (kappa = 0) 7.3095 mm,
+    an internal gear of radius 60 mm (kappa = -1/60) 9.2354 mm.
     """
-    r1 = np.asarray(rho1, dtype=float)
-    r2 = np.asarray(rho2, dtype=float)
-    swap = r1 < 0
-    r1, r2 = np.where(swap, r2, r1), np.where(swap, r1, r2)
-    x1, x2 = profile_shift
-    x1, x2 = np.where(swap, x2, x1), np.where(swap, x1, x2)
-    a = pressure_angle
-    ca, sa = math.cos(a), math.sin(a)
-    h1 = (addendum + x1) * module
-    h2 = (addendum + x2) * module
-    arm1 = np.sqrt(np.maximum((r1 + h1) ** 2 - (r1 * ca) ** 2, 0.0)) - r1 * sa
-    R2 = np.abs(r2)
-    ext = np.sqrt(np.maximum((R2 + h2) ** 2 - (R2 * ca) ** 2, 0.0)) - R2 * sa
-    inner = R2 - h2
-    internal = R2 * sa - np.sqrt(np.maximum(inner ** 2 - (R2 * ca) ** 2, 0.0))
-    arm2 = np.where(r2 >= 0, ext, internal)
-    return (arm1 + arm2) / (math.pi * module * ca)
+    h = np.asarray(h, dtype=float)
+    k = np.asarray(kappa, dtype=float)
+    s = math.sin(alpha)
+    disc = np.maximum(s * s + 2 * h * k + h * h * k * k, 0.0)
+    return (2 * h + h * h * k) / (s + np.sqrt(disc))
+
+
+def equivalent_contact_ratio(kappa1, kappa2, h1, h2, module: float, alpha: float) -> np.ndarray:
+    """Contact ratio of the equivalent spur gears with signed pitch curvatures kappa1, kappa2 (1/mm).
+
+    Each gear's reach (:func:`addendum_reach`) is cut at the mate's interference point
+    ``sin a / kappa_mate`` when the mate is convex. Example: two 30-tooth gears of
+    module 2.5 (kappa = 1/37.5, h = 2.5 mm, 20 deg): 1.6535.
+    """
+    k1 = np.asarray(kappa1, dtype=float)
+    k2 = np.asarray(kappa2, dtype=float)
+    s = math.sin(alpha)
+    t1 = addendum_reach(h1, k1, alpha)
+    t2 = addendum_reach(h2, k2, alpha)
+    with np.errstate(divide="ignore"):
+        lim1 = np.where(k2 > 0, s / np.where(k2 > 0, k2, 1.0), np.inf)
+        lim2 = np.where(k1 > 0, s / np.where(k1 > 0, k1, 1.0), np.inf)
+    return (np.minimum(t1, lim1) + np.minimum(t2, lim2)) / (math.pi * module * math.cos(alpha))
+
 
 
 def _whole(name: str, count: float) -> Check:
@@ -243,8 +251,9 @@ def _shifts(profile_shift) -> tuple[float, float]:
     return x1, x2
 
 
-def _contact_check(name: str, rho_driver, rho_driven, m, alpha0, addendum, shifts, limit: float) -> Check:
-    eps = equivalent_contact_ratio(rho_driver, rho_driven, m, alpha0, addendum, shifts)
+def _contact_check(name: str, kappa_driver, kappa_driven, m, alpha0, addendum, shifts, limit: float) -> Check:
+    eps = equivalent_contact_ratio(kappa_driver, kappa_driven, (addendum + shifts[0]) * m, (addendum + shifts[1]) * m,
+                                   m, alpha0)
     v = float(np.min(eps))
     return Check(name, v, f">= {limit:g}", v >= limit,
                  f"equivalent spur gears at the contact over a turn; mean {float(np.mean(eps)):.3f}")
@@ -279,15 +288,8 @@ def check_planar_pair(pair: PlanarPair, *, teeth_driver: int | None = None, modu
                           x, tip_thickness_min)
     kd = d.curvature
     kv = polar_curvature(*_driven_derivatives(pair, pair.phi2(d.angle)))  # the mate at the same contact
-    checks.append(_contact_check("contact_ratio_equivalent", _signed_radius(kd), _signed_radius(kv), m, alpha0,
-                                 addendum, shifts, contact_ratio_min))
+    checks.append(_contact_check("contact_ratio_equivalent", kd, kv, m, alpha0, addendum, shifts, contact_ratio_min))
     return GearChecks(gear=name, checks=tuple(checks))
-
-
-def _signed_radius(kappa) -> np.ndarray:
-    """Signed radius of curvature, with |rho| capped at 1e6 mm (a straight stretch)."""
-    k = np.asarray(kappa, dtype=float)
-    return np.where(np.abs(k) > 1e-6, 1.0 / np.where(k == 0, 1.0, k), 1e6)
 
 
 def check_spherical_pair(pair: SphericalPair, *, teeth_driver: int | None = None, module: float | None = None,
@@ -319,10 +321,10 @@ def check_spherical_pair(pair: SphericalPair, *, teeth_driver: int | None = None
                           _refined_min(lambda x, f=delta: R * np.sin(f(x)), props.angle,
                                        R * np.sin(props.cone_angle)), x, tip_thickness_min)
     kv = geodesic_curvature(*_cone_derivs(pair, "driven", pair.phi2(d.angle)), R)
-    checks.append(_contact_check("contact_ratio_equivalent", _signed_radius(d.geodesic_curvature),
-                                 _signed_radius(kv), m, alpha0, addendum, shifts, contact_ratio_min))
+    checks.append(_contact_check("contact_ratio_equivalent", d.geodesic_curvature, kv, m, alpha0, addendum, shifts,
+                                 contact_ratio_min))
     return GearChecks(gear=name, checks=tuple(checks))
 
 
 __all__ = ["Check", "GearChecks", "check_planar_pair", "check_spherical_pair", "undercut_limit", "tip_thickness",
-           "equivalent_contact_ratio", "involute"]
+           "equivalent_contact_ratio", "addendum_reach", "involute"]

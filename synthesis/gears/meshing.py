@@ -88,7 +88,8 @@ import shapely
 from shapely.geometry import Polygon
 
 from ..errors import GearError, InputError
-from .checks import Check
+from .checks import Check, addendum_reach, equivalent_contact_ratio
+from .spherical import geodesic_curvature
 from .planar import _driven_derivatives, polar_curvature
 from .ratio import TWO_PI
 
@@ -226,7 +227,7 @@ class MeshReport:
         )
 
     def check_rows(self, **kw) -> list[dict]:
-        """The checks as plain dicts ``{"name", "value", "limit", "pass"}`` (result.json rows)."""
+        """The checks as plain dicts ``{"name", "value", "limit", "pass", "margin"}`` (result.json rows)."""
         return [c.row() for c in self.checks(**kw)]
 
     def summary(self) -> dict:
@@ -259,44 +260,6 @@ def write_mesh_csv(path, report: MeshReport):
     buf.write(",".join(header) + "\n")
     np.savetxt(buf, data, delimiter=",", fmt="%.12g")
     return write_text(path, buf.getvalue())
-
-
-# -----------------------------------------------------------------------------
-# contact ratio of the equivalent spur gears
-# -----------------------------------------------------------------------------
-def addendum_reach(h, kappa, alpha: float) -> np.ndarray:
-    """Distance (mm) along the line of action from the pitch point to where a gear's tip meets it.
-
-    ``h`` the addendum (mm), ``kappa`` the signed curvature of the equivalent gear's
-    pitch circle (1/mm, < 0 internal, 0 rack), ``alpha`` the pressure angle. From
-    ``t = sqrt((rho + h)^2 - rho^2 cos^2 a) - rho sin a`` (external), rationalised so one
-    formula holds for every sign of kappa: ``t = (2h + h^2 kappa) / (sin a + sqrt(sin^2 a + 2 h kappa
-    + h^2 kappa^2))``. Examples (a = 20 deg, h = 2.5 mm): rho = 37.5 mm gives 6.1017 mm, a rack (kappa = 0) 7.3095 mm,
-    an internal gear of radius 60 mm (kappa = -1/60) 9.2354 mm.
-    """
-    h = np.asarray(h, dtype=float)
-    k = np.asarray(kappa, dtype=float)
-    s = math.sin(alpha)
-    disc = np.maximum(s * s + 2 * h * k + h * h * k * k, 0.0)
-    return (2 * h + h * h * k) / (s + np.sqrt(disc))
-
-
-def equivalent_contact_ratio(kappa1, kappa2, h1, h2, module: float, alpha: float) -> np.ndarray:
-    """Contact ratio of the equivalent spur gears with signed pitch curvatures kappa1, kappa2 (1/mm).
-
-    Each gear's reach (:func:`addendum_reach`) is cut at the mate's interference point
-    ``sin a / kappa_mate`` when the mate is convex. Example: two 30-tooth gears of
-    module 2.5 (kappa = 1/37.5, h = 2.5 mm, 20 deg): 1.6535.
-    """
-    k1 = np.asarray(kappa1, dtype=float)
-    k2 = np.asarray(kappa2, dtype=float)
-    s = math.sin(alpha)
-    t1 = addendum_reach(h1, k1, alpha)
-    t2 = addendum_reach(h2, k2, alpha)
-    with np.errstate(divide="ignore"):
-        lim1 = np.where(k2 > 0, s / np.where(k2 > 0, k2, 1.0), np.inf)
-        lim2 = np.where(k1 > 0, s / np.where(k1 > 0, k1, 1.0), np.inf)
-    return (np.minimum(t1, lim1) + np.minimum(t2, lim2)) / (math.pi * module * math.cos(alpha))
 
 
 # -----------------------------------------------------------------------------
@@ -358,22 +321,6 @@ def _closed_arc(points: np.ndarray) -> np.ndarray:
     """Cumulative chord length of a closed polyline, back to its first point: ``(n + 1,)``."""
     closed = np.vstack([points, points[:1]])
     return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(closed, axis=0).T))])
-
-
-def geodesic_curvature(delta, ddelta, d2delta, radius: float) -> np.ndarray:
-    """Geodesic curvature (1/mm, > 0 bending towards the gear axis) of the spherical curve
-    ``delta(psi)`` (cone angle against azimuth) on the sphere ``radius``, from ``delta``, ``delta'``,
-    ``delta''``: ``kg = (x' x x'') . x / (R |x'|^3)`` at azimuth 0 (the same formula as
-    :func:`~synthesis.gears.spherical.spherical_properties`). A circle of latitude delta gives
-    ``1 / (R tan delta)``, Tredgold's back-cone radius.
-    """
-    d, dd, d2 = (np.asarray(v, dtype=float) for v in (delta, ddelta, d2delta))
-    s, c = np.sin(d), np.cos(d)
-    x1 = np.stack([c * dd, s, -s * dd], axis=-1)
-    k = -s * dd * dd + c * d2 - s
-    x2 = np.stack([k, 2 * c * dd, -c * dd * dd - s * d2], axis=-1)
-    n = np.stack([s, np.zeros_like(s), c], axis=-1)
-    return np.einsum("...i,...i->...", np.cross(x1, x2), n) / (radius * np.linalg.norm(x1, axis=-1) ** 3)
 
 
 def _rot(theta: float) -> np.ndarray:
