@@ -191,3 +191,129 @@ def test_problem_vector_round_trips_and_margins_are_sampled_checks(seed002_resul
     names = prob.gear_margin_names()
     sun_u = min(v for n, v in zip(names, prob.gear_margins(train, xs, None)[0]) if n == "undercut_sun")
     assert sun_u == pytest.approx(1.0 - k * lim, abs=1e-12)
+
+
+# -- the bundled design's outputs, re-checked by independent code -------------------------------------------
+from test_design import fast_design_run  # noqa: E402  (the FAST bundled run, once per session)
+
+
+@pytest.fixture(scope="module")
+def fast(tmp_path_factory):
+    return fast_design_run(tmp_path_factory)
+
+
+def _csv(path):
+    import csv as _csv_mod
+
+    with open(path, encoding="utf-8") as fh:
+        rows = [r for r in _csv_mod.reader(line for line in fh if not line.startswith("#"))]
+    head, body = rows[0], np.array(rows[1:], dtype=float)
+    return {h: body[:, i] for i, h in enumerate(head)}
+
+
+def _periodic_derivatives(p: np.ndarray):
+    """First and second derivatives of a closed, evenly parameterised polyline (rows), 4th-order differences."""
+    d1 = (-np.roll(p, -2, 0) + 8 * np.roll(p, -1, 0) - 8 * np.roll(p, 1, 0) + np.roll(p, 2, 0)) / 12.0
+    d2 = (-np.roll(p, -2, 0) + 16 * np.roll(p, -1, 0) - 30 * p + 16 * np.roll(p, 1, 0) - np.roll(p, 2, 0)) / 12.0
+    return d1, d2
+
+
+def _limit(group: dict, name: str) -> float:
+    c = next(c for c in group["checks"] if c["name"] == name)
+    return float(c["limit"].split()[1]), c
+
+
+def test_exported_pitch_curves_meet_the_limits_by_finite_differences(fast):
+    """Curvature, pressure angle and pitch radius recomputed from the CSV points alone (not the check
+    functions): every limit of result.json holds, and the reported values agree with the recomputed ones."""
+    import json
+
+    _, out = fast
+    doc = json.loads((out / "result.json").read_text())
+    groups = {g["name"]: g for g in doc["gears"]}
+    planar = _csv(out / "gear_stage1_planar_pitch.csv")
+    bevel = _csv(out / "gear_stage2_nonconical_pitch.csv")
+    for which, label in ((0, "driver"), (1, "driven")):
+        sel = planar["gear"] == which
+        p = np.column_stack([planar["x_mm"][sel], planar["y_mm"][sel]])
+        d1, d2 = _periodic_derivatives(p)
+        orient = np.sign(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
+        kappa = orient * (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.hypot(d1[:, 0], d1[:, 1]) ** 3
+        g = groups["stage1_planar"]
+        lim_u, cu = _limit(g, f"undercut_{label}_mm")
+        lim_c, _ = _limit(g, f"concave_{label}_mm")
+        assert 1.0 / kappa.max() >= lim_u * (1 - 1e-3) and cu["value"] == pytest.approx(1.0 / kappa.max(), rel=2e-3)
+        assert kappa.min() > -1.0 / lim_c  # convex, or concave only more gently than the shaper
+        cosmu = np.abs(np.einsum("ij,ij->i", p, d1)) / (np.linalg.norm(p, axis=1) * np.linalg.norm(d1, axis=1))
+        dev = np.degrees(np.max(np.abs(np.arcsin(np.clip(cosmu, 0, 1)))))
+        lim_p, cp = _limit(g, f"pressure_angle_{label}_deg")
+        assert dev <= lim_p + 1e-6 and cp["value"] == pytest.approx(dev, abs=0.05)
+        lim_r, _ = _limit(g, f"pitch_radius_min_{label}_mm")
+        assert np.linalg.norm(p, axis=1).min() >= lim_r
+    R = float(np.linalg.norm([bevel["x_mm"][0], bevel["y_mm"][0], bevel["z_mm"][0]]))
+    for which, label in ((0, "driver"), (1, "driven")):
+        sel = bevel["gear"] == which
+        p = np.column_stack([bevel["x_mm"][sel], bevel["y_mm"][sel], bevel["z_mm"][sel]])
+        assert np.allclose(np.linalg.norm(p, axis=1), R, rtol=1e-9)  # on the pitch sphere
+        d1, d2 = _periodic_derivatives(p)
+        orient = np.sign(np.mean(np.cross(p, d1)[:, 2]))
+        kg = orient * np.einsum("ij,ij->i", np.cross(d1, d2), p / R) / np.linalg.norm(d1, axis=1) ** 3
+        g = groups["stage2_nonconical"]
+        lim_u, cu = _limit(g, f"undercut_{label}_mm")
+        assert 1.0 / kg.max() >= lim_u * (1 - 1e-3) and cu["value"] == pytest.approx(1.0 / kg.max(), rel=2e-3)
+        lim_c, _ = _limit(g, f"concave_{label}_mm")
+        assert kg.min() > -1.0 / lim_c
+        az = np.column_stack([-p[:, 1], p[:, 0], np.zeros(len(p))])
+        cosd = np.abs(np.einsum("ij,ij->i", az, d1)) / (np.linalg.norm(az, axis=1) * np.linalg.norm(d1, axis=1))
+        dev = np.degrees(np.max(np.arccos(np.clip(cosd, 0, 1))))
+        lim_p, cp = _limit(g, f"pressure_angle_{label}_deg")
+        assert dev <= lim_p + 1e-6 and cp["value"] == pytest.approx(dev, abs=0.05)
+
+
+def test_the_teeth_mesh_over_a_whole_turn_in_the_exported_tables(fast):
+    import json
+
+    _, out = fast
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["requirements_passed"] is True
+    assert all(c["pass"] for g in doc["gears"] for c in g["checks"]), [
+        (g["name"], c["name"]) for g in doc["gears"] for c in g["checks"] if not c["pass"]]
+    for stage in ("stage1_planar", "stage2_nonconical"):
+        t = _csv(out / f"gear_{stage}_mesh.csv")
+        assert len(t["driver_angle_rad"]) == 720
+        assert np.ptp(t["driver_angle_rad"]) > 0.99 * TWO_PI  # the whole driver turn
+        assert np.all(t["clearance_mm"] >= -1e-3)  # no interference anywhere
+        assert np.all(t["backlash_mm"] > 0.0)
+        assert min(t["contact_ratio_forward"].min(), t["contact_ratio_reverse"].min()) >= 1.2
+    import trimesh
+
+    for name in ("gear_sun", "gear_I", "gear_II", "gear_planet"):
+        mesh = trimesh.load(out / f"{name}.stl")
+        assert mesh.is_watertight and mesh.is_volume and mesh.volume > 0, name
+
+
+def test_bundled_warm_start_is_what_a_fresh_run_gives():
+    """The cache `make demo` starts from (synthesis/data/wpst_codesign.json) against a fresh co-design with the
+    design file's settings (both mechanisms, every apex start, seed 0). If the code changes the optimum, this
+    fails: regenerate the cache with `python benchmarks/bench_codesign.py --write synthesis/data/wpst_codesign.json`."""
+    import dataclasses
+    import json
+    from importlib.resources import files
+
+    from synthesis.design import load_design
+    from synthesis.design.stages import codesign_stage, motion_stage, synthesis_stage
+
+    spec = load_design()
+    cached = json.loads((files("synthesis") / "data" / "wpst_codesign.json").read_text(encoding="utf-8"))
+    spec = dataclasses.replace(spec, codesign={**spec.codesign, "warm_start": "", "pareto_points": 0})
+    res = synthesis_stage(spec)
+    own = motion_stage(spec, res, spec.synthesis["mechanism"] - 1)
+    fresh = codesign_stage(spec, res, own).result.as_dict()
+    assert fresh["point"]["mechanism"] == cached["point"]["mechanism"]
+    assert fresh["tau"] == pytest.approx(cached["tau"], abs=1e-6)
+    for k in ("theta1_deg", "theta2_deg", "split_coefficients"):
+        np.testing.assert_allclose(fresh["point"][k], cached["point"][k], atol=1e-6)
+    for k in ("plane_n_mm", "apex_offset_mm", "sphere_radius_mm", "planar_shift", "bevel_shift"):
+        assert fresh["point"][k] == pytest.approx(cached["point"][k], abs=1e-6), k
+    assert [x["tau"] for x in fresh["per_mechanism"]] == pytest.approx([x["tau"] for x in cached["per_mechanism"]],
+                                                                       abs=1e-6)

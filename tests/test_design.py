@@ -131,8 +131,10 @@ def test_requirements_fixed_by_the_poses_match_the_raw_matrices(fast):
         T = [np.array(e["matrix"]) for e in tomllib.load(fh)["poses"]]
     assert rows["lateral_offset"]["value"] == pytest.approx(abs(T[2][2, 3] - T[0][2, 3]), abs=1e-9)  # |z8 - z1|
     assert rows["clamping_angle"]["value"] == pytest.approx(9.44, abs=0.006)  # Table 2
-    # alpha3 with the definition of alpha1: |psi| at T3 (the paw yaw, atan2(R10, R00)), nothing waived
-    psi3 = math.degrees(math.atan2(T[2][1, 0], T[2][0, 0]))
+    # alpha3 with the definition of alpha1: |psi| at T3 (the paw's turn about z of a z-x-y decomposition,
+    # atan2(-R01, R11); it gives alpha1 = 9.44 at T1), nothing waived
+    psi3 = math.degrees(math.atan2(-T[2][0, 1], T[2][1, 1]))
+    assert math.degrees(math.atan2(-T[0][0, 1], T[0][1, 1])) == pytest.approx(9.44, abs=0.006)
     assert rows["pushing_angle"]["value"] == pytest.approx(abs(psi3), abs=2e-3)  # the printed matrix's rounding
     assert rows["pushing_angle"]["pass"] is True and rows["pushing_angle"]["waived"] is False
     assert rows["pushing_angle"]["set_by"] == "key poses"
