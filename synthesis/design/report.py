@@ -209,9 +209,17 @@ def summary_lines(result, out_dir=None) -> list[str]:
              f"Lb = {r.plane.Lb:.3f} mm",
              f"requirements: {ok}/{len(rows)} pass" + (f" (waived: {', '.join(waived)})" if waived else "")]
     if r.gears is not None:
-        ng = sum(len(g.checks) for g in r.gears.checks)
-        okg = sum(1 for g in r.gears.checks for c in g.checks if c.passed)
-        lines.append(f"gear checks: {okg}/{ng} pass")
+        from .outputs import _with_strength_checks
+
+        rows = [c for g in _with_strength_checks(r.gears.rows(), getattr(r, "dynamics", None)) for c in g["checks"]]
+        lines.append(f"gear checks: {sum(1 for c in rows if c['pass'])}/{len(rows)} pass"
+                     + (" (geometry, meshing, strength)" if getattr(r, "dynamics", None) is not None else ""))
+    cd = getattr(r, "codesign", None)
+    if cd is not None:
+        c = cd.result
+        lines.append(f"co-design: {'every requirement and gear check met' if c.feasible else 'NO design meets everything'}"
+                     f", smallest margin {c.tau:+.4f} (" + ", ".join(f"mechanism {k + 1}: {tau:+.4f}"
+                                                                    for k, tau in c.per_mechanism) + ")")
     dyn = getattr(r, "dynamics", None)
     if dyn is not None and dyn.speeds:
         top = max(dyn.speeds, key=lambda x: x.speed_rpm)

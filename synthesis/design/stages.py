@@ -482,7 +482,8 @@ def _run_spatial_2r(source, out: Path, tmp: Path, *, progress: bool, stream) -> 
         else:
             trajs, before = traj, None
         figs = design_figures(trajs, curve, before=before, scene=scene, split=stage.split if stage else None,
-                              train=stage.train if stage else None)
+                              train=stage.train if stage else None,
+                              curve_labels=("linear law", "co-designed with the gears") if cd is not None else None)
         if dyn is not None:
             figs.update(dyn.figures())
         if stage is not None:

@@ -24,14 +24,16 @@ from .figures import BEFORE_COLOUR, _figure
 CODESIGN_COLOUR = "#1f77b4"
 
 
-def plot_pareto_front(pareto, chosen: tuple[float, float], *, feasible: bool, binding: str = ""):
-    """The front (list of :class:`~synthesis.codesign.ParetoPoint`) and the chosen (requirement, gear) margins."""
-    fig = _figure(6.4, 4.6)
+def plot_pareto_front(pareto, chosen: tuple[float, float], *, feasible: bool, binding: str = "",
+                      others: tuple[tuple[str, float], ...] = ()):
+    """The front (list of :class:`~synthesis.codesign.ParetoPoint`) and the chosen (requirement, gear) margins;
+    ``others`` the best smallest margin of each other mechanism tried, as ``(label, tau)`` (drawn at (tau, tau))."""
+    fig = _figure(6.4, 4.8)
     ax = fig.add_subplot(111)
     xs = [p.requirement_margin for p in pareto]
     ys = [p.gear_margin for p in pareto]
-    allx = xs + [chosen[0]]
-    ally = ys + [chosen[1]]
+    allx = xs + [chosen[0]] + [tau for _, tau in others]
+    ally = ys + [chosen[1]] + [tau for _, tau in others]
     lo = min(min(allx), min(ally), -0.05)
     hi = max(max(allx), max(ally), 0.05)
     pad = 0.1 * (hi - lo)
@@ -48,14 +50,17 @@ def plot_pareto_front(pareto, chosen: tuple[float, float], *, feasible: bool, bi
                         xytext=(4, 4), textcoords="offset points", color="0.25")
     ax.plot([chosen[0]], [chosen[1]], "*", color="#d62728", ms=14,
             label="chosen design (largest smallest margin)" + ("" if feasible else ": least relaxation"))
+    for label, tau in others:
+        ax.plot([tau], [tau], "X", color=BEFORE_COLOUR, ms=9)
+        ax.annotate(f"{label}: best {tau:+.3f}", (tau, tau), fontsize=7, xytext=(6, -10), textcoords="offset points",
+                    color="0.3")
     ax.set_xlim(lo - pad, hi + pad)
     ax.set_ylim(lo - pad, hi + pad)
     ax.set_xlabel("smallest requirement margin (normalised)")
     ax.set_ylabel("smallest gear margin (normalised surrogate)")
-    title = "Requirements against cuttable gears"
+    ax.set_title("Requirements against cuttable gears", fontsize=9)
     if binding:
-        title += f" (binding: {binding})"
-    ax.set_title(title, fontsize=9)
+        fig.text(0.01, 0.005, f"binding at the chosen design: {binding}", fontsize=6.5, color="0.3", va="bottom")
     ax.text(0.98, 0.02, "everything met", transform=ax.transAxes, ha="right", va="bottom", fontsize=8, color="#2e7d32")
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
@@ -63,10 +68,15 @@ def plot_pareto_front(pareto, chosen: tuple[float, float], *, feasible: bool, bi
 
 
 def _margin_rows(requirements: list[dict], gears: list[dict]) -> list[tuple[str, float | None]]:
+    """(label, margin): a check that passes with no finite margin (a convex gear's concave check: inf) counts as
+    +inf (drawn at the clip), a whole-tooth check as None (not drawn)."""
     rows = [(f"req: {r['name']}", r.get("normalized_margin")) for r in requirements]
     for g in gears:
         for c in g["checks"]:
-            rows.append((f"{g['name']}: {c['name']}", c.get("margin")))
+            m = c.get("margin")
+            if m is None and c.get("value") is None and c.get("pass"):
+                m = math.inf
+            rows.append((f"{g['name']}: {c['name']}", m))
     return rows
 
 
@@ -82,7 +92,7 @@ def plot_margins(sequential: dict, codesigned: dict):
     bv = dict(b)
 
     def clip(v):
-        return np.nan if v is None or not math.isfinite(v) else max(-1.0, min(1.0, v))
+        return np.nan if v is None or math.isnan(v) else max(-1.0, min(1.0, v))
 
     va = np.array([clip(a.get(n)) for n in names])
     vb = np.array([clip(bv.get(n)) for n in names])
@@ -90,8 +100,8 @@ def plot_margins(sequential: dict, codesigned: dict):
     ax.barh(y - 0.2, vb, height=0.38, color=CODESIGN_COLOUR, label="co-designed")
     for yi, n in zip(y, names):
         v = a.get(n)
-        if v is not None and math.isfinite(v) and abs(v) > 1.0:
-            ax.text(-1.0 if v < 0 else 1.0, yi + 0.2, f"{v:+.1f}", fontsize=5.5, va="center",
+        if v is not None and abs(v) > 1.0:
+            ax.text(-1.0 if v < 0 else 1.0, yi + 0.2, "inf" if math.isinf(v) else f"{v:+.1f}", fontsize=5.5, va="center",
                     ha="left" if v < 0 else "right", color="white")
     ax.axvline(0.0, color="k", lw=0.8)
     ax.set_yticks(y)
@@ -134,8 +144,10 @@ def codesign_figures(cd, table, stage) -> dict:
     r = cd.result
     figs = {}
     if cd.pareto:
+        others = tuple((f"mechanism {k + 1}", tau) for k, tau in r.per_mechanism if k != r.point.mechanism)
         figs["codesign_pareto"] = plot_pareto_front(cd.pareto, (r.evaluation.requirement_min, r.evaluation.gear_min),
-                                                    feasible=r.feasible, binding=", ".join(r.binding[:2]))
+                                                    feasible=r.feasible, binding=", ".join(r.binding[:6]),
+                                                    others=others)
     seq = {"requirements": [x.as_dict() for x in cd.sequential_motion.table.rows],
            "gears": [] if cd.sequential is None else cd.sequential.rows()}
     after = {"requirements": [x.as_dict() for x in table.rows], "gears": [] if stage is None else stage.rows()}

@@ -122,13 +122,15 @@ def plot_trajectory_views(trajectories, scene=None, *, numbered: bool = True, ti
 
 
 def plot_displacement_curve(curve: DisplacementCurve, before: DisplacementCurve | None = None,
-                            n: int = 721) -> Figure:
-    """θ2 against the carrier angle turned, u = s θ1 (deg), with the 13 nodes (Figs. 6a, 10a)."""
+                            n: int = 721, labels: tuple[str, str] = ("linear law (before tuning)", "tuned curve")
+                            ) -> Figure:
+    """θ2 against the carrier angle turned, u = s θ1 (deg), with the 13 nodes (Figs. 6a, 10a); ``labels`` of the
+    curve before and of the curve shown."""
     fig = _figure(7.5, 5.0)
     ax = fig.add_subplot(1, 1, 1)
     u = np.linspace(0.0, TWO_PI, n)
-    for c, colour, ls, label in ((before, BEFORE_COLOUR, "--", "linear law (before tuning)"),
-                                 (curve, "tab:blue", "-", "tuned curve")):
+    for c, colour, ls, label in ((before, BEFORE_COLOUR, "--", labels[0]),
+                                 (curve, "tab:blue", "-", labels[1])):
         if c is None:
             continue
         ax.plot(np.degrees(u), np.degrees(c(c.direction * u)), color=colour, ls=ls, lw=1.6 if c is curve else 1.2,
@@ -242,10 +244,11 @@ def save_figure(fig: Figure, stem, formats: Iterable[str] = FORMATS) -> list[Pat
 
 
 def design_figures(trajectories, curve: DisplacementCurve, *, before: DisplacementCurve | None = None, scene=None,
-                   split=None, train=None) -> dict[str, Figure]:
+                   split=None, train=None, curve_labels: tuple[str, str] | None = None) -> dict[str, Figure]:
     """The report's figures by file stem: ``trajectory``, ``displacement``, and with gears ``ratio``, ``pitch_curves``."""
+    kw = {} if curve_labels is None else {"labels": curve_labels}
     figs = {"trajectory": plot_trajectory_views(trajectories, scene),
-            "displacement": plot_displacement_curve(curve, before)}
+            "displacement": plot_displacement_curve(curve, before, **kw)}
     if split is not None:
         figs["ratio"] = plot_transmission_ratio(split, curve)
     if train is not None:
