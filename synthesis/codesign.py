@@ -43,6 +43,9 @@ margins are smooth surrogates that vanish exactly where the gear checks of
 * room for the hub: ``r / (hub + (hf* - x) m) - 1``;
 * tip thickness: ``s_a / (s_min m) - 1`` on the equivalent spur gear of radius 1/κ;
 * contact ratio of the equivalent gears: ``ε / ε_min - 1``; module: ``m / m_min - 1``;
+* the gear box clears the arm's sweep (R at most the layout's largest) and stays compact: its
+  pitch sphere at most ``box_drop_max`` below the highest place the arm allows (seed 002 puts the
+  carrier at plane N, §4.1): ``1 - (R_max - R) / box_drop_max``;
 * the two trains clear each other (:func:`synthesis.gears.box.train_clearance`): in plan, the tip
   discs of non-meshing gears of one layer (gear I and I'; gear II, the planet and their turned
   copies) stay ``running_clearance`` apart: ``d / (r_i + r_j + c) - 1``.
@@ -82,6 +85,19 @@ from .spatial2r.mechanism import plane_n_cut
 
 #: Non-meshing gears of one layer whose tip discs must clear the other train's copy (plan).
 _TRAIN_PAIRS = (("gear_I", "gear_I"), ("gear_II", "gear_II"), ("planet", "planet"), ("gear_II", "planet"))
+
+#: The margin of a point that has no design (a curve that is not monotone, an impossible geometry): below every
+#: margin of a real design (those are compressed to > -1 - ln(1e300)).
+FAILED = -1e6
+
+
+def _compress(m: np.ndarray) -> np.ndarray:
+    """Margins below -1 compressed logarithmically (``-1 - ln(-m)``, C1 at -1): the zero set and the order stay,
+    but a start whose undercut margin is -1700 does not dwarf every other constraint of the max-min problem."""
+    m = np.asarray(m, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(m >= -1.0, m, -1.0 - np.log(np.maximum(-m, 1.0)))
+
 
 #: Kinds of gear margin, in the order of the constraint vector.
 GEAR_MARGINS = ("undercut", "concave", "pressure_angle", "hub", "tip_thickness")
@@ -136,14 +152,16 @@ class CodesignOptions:
     apex_offset_range: tuple[float, float] = (-400.0, 100.0)
     start_apex_offsets: tuple[float, ...] = (-200.0, 150.0)
     sphere_radius_min: float = 30.0
+    box_drop_max: float = 60.0
     shift_range: tuple[float, float] = (-0.6, 0.6)
     min_rate: float = 0.1
     layout_rounds: int = 3
     second_arm: str = "half_period"
     ftol: float = 1e-9
+    workers: int = 1
 
     def __post_init__(self) -> None:
-        for name in ("starts", "maxiter", "samples", "gear_samples", "windows", "layout_rounds"):
+        for name in ("starts", "maxiter", "samples", "gear_samples", "windows", "layout_rounds", "workers"):
             v = getattr(self, name)
             if not (isinstance(v, (int, np.integer)) and v >= 1):
                 raise InputError(f"codesign option {name} = {v!r} must be a whole number >= 1")
@@ -198,6 +216,18 @@ class CodesignPoint:
                                    planar_shift=float(self.planar_shift), bevel_shift=float(self.bevel_shift),
                                    planar_teeth=int(self.planar_teeth), bevel_teeth=int(self.bevel_teeth))
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "CodesignPoint":
+        """The point of :meth:`as_dict` (degrees, 1-based mechanism and node numbers)."""
+        return cls(mechanism=int(d["mechanism"]) - 1, theta1=np.radians(np.asarray(d["theta1_deg"], dtype=float)),
+                   theta2=np.radians(np.asarray(d["theta2_deg"], dtype=float)),
+                   fixed=tuple(int(i) - 1 for i in d["fixed_nodes"]),
+                   coefficients=tuple(float(v) for v in d["split_coefficients"]), weight=float(d["split_weight"]),
+                   planar_shift=float(d["planar_shift"]), bevel_shift=float(d["bevel_shift"]),
+                   plane_n=float(d["plane_n_mm"]), apex_offset=float(d["apex_offset_mm"]),
+                   sphere_radius=float(d["sphere_radius_mm"]), planar_teeth=int(d["planar_teeth"]),
+                   bevel_teeth=int(d["bevel_teeth"]), degree=int(d.get("degree", 5)))
+
     def as_dict(self) -> dict:
         return {"mechanism": self.mechanism + 1, "theta1_deg": np.degrees(self.theta1).tolist(),
                 "theta2_deg": np.degrees(self.theta2).tolist(), "fixed_nodes": [i + 1 for i in self.fixed],
@@ -218,6 +248,7 @@ class Evaluation:
     rate: np.ndarray
     lengths: tuple[float, float]
     modules: tuple[float, float]
+    hard: np.ndarray | None = None  # True for the gear rows held >= 0 but not maximised (module, compactness)
 
     @property
     def requirement_min(self) -> float:
@@ -225,7 +256,13 @@ class Evaluation:
 
     @property
     def gear_min(self) -> float:
-        return float(np.min(self.gears))
+        """The smallest gear margin that the max-min problem maximises (the hard rows are only held >= 0)."""
+        g = self.gears if self.hard is None else self.gears[~self.hard]
+        return float(np.min(g))
+
+    @property
+    def hard_min(self) -> float:
+        return float(np.min(self.gears[self.hard])) if self.hard is not None and self.hard.any() else math.inf
 
     @property
     def tau(self) -> float:
@@ -268,6 +305,7 @@ class CodesignResult:
     options: CodesignOptions
     depth: float
     pareto: tuple[ParetoPoint, ...] = ()
+    problem: "CodesignProblem | None" = field(default=None, repr=False)
 
     def as_dict(self) -> dict:
         return {"tau": self.tau, "feasible": self.feasible, "binding": list(self.binding),
@@ -335,7 +373,15 @@ class CodesignProblem:
         self._memo: dict[bytes, Evaluation] = {}
         self._curves: dict[bytes, tuple] = {}
         self._jac: tuple[bytes, np.ndarray] | None = None
+        # the module rows (whole teeth make them small by construction: m is just above m_min) and the compactness
+        # row are constraints >= 0, not margins to maximise
+        self._hard = np.array([n.startswith("module_") or n == "box_drop" for n in self.gear_margin_names()])
         self.teeth = teeth  # None: relaxed (module_min, continuous tooth counts) until rounded by whole_teeth()
+
+    def __getstate__(self):  # the caches stay behind when a problem goes to a worker process
+        state = dict(self.__dict__)
+        state["_memo"], state["_replayers"], state["_curves"], state["_jac"] = {}, {}, {}, None
+        return state
 
     # -- packing ------------------------------------------------------------------
     def initial(self) -> np.ndarray:
@@ -440,6 +486,9 @@ class CodesignProblem:
         """The most whole teeth of module >= module_min on each pair's pitch curves at ``z``."""
         ev = self.evaluate(z, teeth=None)
         m = self.limits.module_min
+        if not all(math.isfinite(L) for L in ev.lengths):
+            raise InputError("the co-design point has no pitch curves (its curve is not monotone or its geometry is "
+                             "impossible); start from a monotone curve (the tuned one)")
         return tuple(max(3, int(math.floor(L / (math.pi * m) * (1 + 1e-12)))) for L in ev.lengths)
 
     def sampled(self, curve: DisplacementCurve, cf, a12: float, R: float, total=None):
@@ -481,9 +530,9 @@ class CodesignProblem:
                 out.append(v.reshape(nw, -1).min(axis=1))
         for p in range(2):
             d, v = train.gears[2 * p], train.gears[2 * p + 1]
-            rd = np.where(np.abs(d.curvature) > 1e-6, 1.0 / np.where(d.curvature == 0, 1.0, d.curvature), 1e6)
-            rv = np.where(np.abs(v.curvature) > 1e-6, 1.0 / np.where(v.curvature == 0, 1.0, v.curvature), 1e6)
-            eps = equivalent_contact_ratio(rd, rv, mods[p], a0, lim.addendum, (shifts[2 * p], shifts[2 * p + 1]))
+            h1 = (lim.addendum + shifts[2 * p]) * mods[p]
+            h2 = (lim.addendum + shifts[2 * p + 1]) * mods[p]
+            eps = equivalent_contact_ratio(d.curvature, v.curvature, h1, h2, mods[p], a0)
             out.append((eps / lim.contact_ratio_min - 1.0).reshape(nw, -1).min(axis=1))
             out.append(np.array([mods[p] / lim.module_min - 1.0 if teeth is not None else 10.0]))
         return np.concatenate(out), lengths, mods
@@ -497,7 +546,7 @@ class CodesignProblem:
         for pair in ("stage1_planar", "stage2_nonconical"):
             names += [f"contact_ratio_{pair}"] * nw + [f"module_{pair}"]
         names += [f"train_clearance_{a}_{b}" for a, b in _TRAIN_PAIRS]
-        names.append("arm_clearance_to_box")
+        names += ["arm_clearance_to_box", "box_drop"]
         return names
 
     def plan_layout(self, plane_n: float, apex_offset: float):
@@ -558,17 +607,19 @@ class CodesignProblem:
             a12, R_max = self.geometry(d, t)
             train = self.sampled(cur, cf, a12, R, total)
             gm, lengths, mods = self.gear_margins(train, xs, teeth)
-            # the box clears the arm (the layout's clearance, 13 mm at R_max, against the check's 12 mm)
+            # the box clears the arm (the layout's clearance, 13 mm at R_max, against the check's 12 mm), and
+            # it stays within box_drop_max of the highest place the arm allows (a compact carrier, plane N §4.1)
             box = (R_max - R + self.limits.running_clearance * 0.5) / (self.limits.arm_clearance_check)
-            gm = np.concatenate([gm, self.train_margins(train, xs, mods, a12, R, d, t), [box]])
-            gm = np.where(np.isfinite(gm), gm, -1e3)
+            drop = 1.0 - (R_max - R) / self.opts.box_drop_max if self.opts.box_drop_max > 0 else 10.0
+            gm = _compress(np.concatenate([gm, self.train_margins(train, xs, mods, a12, R, d, t), [box, drop]]))
+            gm = np.where(np.isfinite(gm), gm, FAILED)
         except (ValueError, InputError, FloatingPointError, np.linalg.LinAlgError):
-            req = np.full(nreq, -1e3)
-            gm = np.full(len(self.gear_margin_names()), -1e3)
+            req = np.full(nreq, FAILED)
+            gm = np.full(len(self.gear_margin_names()), FAILED)
             rate = np.full(self.opts.windows, -1.0)
             lengths, mods = (math.nan, math.nan), (math.nan, math.nan)
         ev = Evaluation(requirement_names=self.tunable, requirements=req, gears=gm, rate=rate, lengths=lengths,
-                        modules=mods)
+                        modules=mods, hard=self._hard)
         if len(self._memo) > 512:
             self._memo.clear()
         self._memo[key] = ev
@@ -614,9 +665,12 @@ class CodesignProblem:
         return self.s * np.diff(X) - math.radians(self.opts.min_node_gap_deg)
 
     def binding(self, ev: Evaluation, tau: float, tol: float = 1e-3) -> tuple[str, ...]:
+        """The constraints at the optimum's smallest margin (within ``tol``): requirements first, then gear margins;
+        the hard rows (module, compactness) when they are at zero."""
         out = [n for n, v in zip(ev.requirement_names, ev.requirements) if v <= tau + tol]
         names = self.gear_margin_names()
-        out += sorted({n for n, v in zip(names, ev.gears) if v <= tau + tol})
+        out += sorted({n for n, v, h in zip(names, ev.gears, self._hard) if (v <= tau + tol and not h)
+                       or (h and v <= tol)})
         return tuple(out)
 
     # -- solving ----------------------------------------------------------------------
@@ -630,6 +684,7 @@ class CodesignProblem:
         # tau enters the requirement rows (max-min) or only the gear rows (epsilon-constraint)
         tau_rows = np.zeros(self.margins(z0).size)
         tau_rows[nr if epsilon is not None else 0:nr + ng] = 1.0
+        tau_rows[nr:nr + ng][self._hard] = 0.0
         shift = np.zeros_like(tau_rows)
         if epsilon is not None:
             shift[:nr] = epsilon
@@ -648,8 +703,9 @@ class CodesignProblem:
         z = sol.x[:n]
         ev = self.evaluate(z)
         tau = ev.gear_min if epsilon is not None else ev.tau
-        if epsilon is None and tau < ev0.tau:  # SLSQP can end worse than it started: keep the better one
-            z, tau = np.asarray(z0, dtype=float), ev0.tau
+        failed = not all(math.isfinite(L) for L in ev.lengths)
+        if failed or (epsilon is None and tau < ev0.tau):  # SLSQP can end worse than it started: keep the better
+            z, tau = np.asarray(z0, dtype=float), (ev0.gear_min if epsilon is not None else ev0.tau)
         return z, tau, sol
 
     def starts(self, rng: np.random.Generator, n: int) -> list[np.ndarray]:
@@ -658,7 +714,9 @@ class CodesignProblem:
         out = []
         for t in self.opts.start_apex_offsets:
             z0 = self.initial()
-            z0[-1] = float(np.clip(t, *self.opts.apex_offset_range)) / 100.0
+            t = float(np.clip(t, *self.opts.apex_offset_range))
+            z0[-2] = t / 100.0
+            z0[-1] = self.geometry(self.start_plane_n, t)[1] / 100.0  # the largest sphere the arm allows there
             out += self._perturbed(rng, z0, n)
         return out
 
@@ -691,7 +749,7 @@ def layout_depth(problem: CodesignProblem, point: CodesignPoint, gear_design) ->
 
 def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criteria(), gear_options=None,
              options: CodesignOptions = CodesignOptions(), *, plane_n=None, build=None, progress=None,
-             warm_start: CodesignPoint | None = None) -> CodesignResult:
+             warm_start: CodesignPoint | None = None, fixed=None) -> CodesignResult:
     """Co-design the motion curve and the gear train (module docstring).
 
     ``mechanisms`` a list of ``(index, Mechanism)`` to try (index: its number, 0-based, in the synthesis
@@ -700,7 +758,8 @@ def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criter
     ``plane_n`` the start plane-N distance of each mechanism (None: the tip plane); ``build(index,
     point) -> GearTrainDesign`` the real gear build used to correct the layout depth (None: the
     depth stays 25 mm); ``progress`` a callable ``(done, total, text)``; ``warm_start`` a point to
-    start from first (its mechanism is then the only one tried).
+    start from first (its mechanism is then the only one tried); ``fixed`` is accepted for symmetry with the
+    design stages and not used (each problem finds the requirements its start curve cannot change).
     """
     from .gears.build import GearTrainOptions
 
@@ -722,28 +781,42 @@ def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criter
             raise InputError(f"the warm start is for mechanism {warm_start.mechanism + 1}, which is not among those "
                              "to try")
         mech_list, curves, planes = [mech_list[keep[0]]], [curves[keep[0]]], [planes[keep[0]]]
-    total_solves = len(mech_list) * (o.starts * len(o.start_apex_offsets) if warm_start is None else 1)
-    done = 0
-    best = None
-    per_mech = []
-    evaluations = 0
-    messages = []
+    problems, jobs = [], []
     for (idx, mech), curve, d0 in zip(mech_list, curves, planes):
-        depth = 25.0
-        prob = CodesignProblem(mech, curve, scene, criteria, limits, o, index=idx, depth=depth, plane_n=d0,
+        prob = CodesignProblem(mech, curve, scene, criteria, limits, o, index=idx, depth=25.0, plane_n=d0,
                                apex_offset=0.0 if warm_start is None else warm_start.apex_offset,
                                teeth=None if warm_start is None else (warm_start.planar_teeth,
                                                                         warm_start.bevel_teeth))
+        problems.append(prob)
         zs = [prob.vector(warm_start)] if warm_start is not None else prob.starts(rng, o.starts)
-        cand = None
-        for z0 in zs:
-            z, tau, sol = prob.solve(z0)
-            done += 1
+        jobs += [(len(problems) - 1, z0) for z0 in zs]
+    total_solves = len(jobs)
+    outcomes = []
+    if o.workers > 1 and len(jobs) > 1:
+        from .pool import process_pool
+
+        with process_pool(min(o.workers, len(jobs))) as ex:
+            futures = [ex.submit(_solve_job, problems[j], z0) for j, z0 in jobs]
+            for k, fut in enumerate(futures):
+                outcomes.append(fut.result())
+                if progress is not None:
+                    progress(k + 1, total_solves, f"mechanism {problems[jobs[k][0]].index + 1}: "
+                                                  f"tau {outcomes[-1][1]:+.4f}")
+    else:
+        for k, (j, z0) in enumerate(jobs):
+            outcomes.append(_solve_job(problems[j], z0))
             if progress is not None:
-                progress(done, total_solves, f"mechanism {idx + 1}: tau {tau:+.4f}")
-            if cand is None or tau > cand[1] + 1e-12:
-                cand = (z, tau, sol)
-        z, tau, sol = cand
+                progress(k + 1, total_solves, f"mechanism {problems[j].index + 1}: tau {outcomes[-1][1]:+.4f}")
+    best = None
+    per_mech = []
+    evaluations = sum(out[4] for out in outcomes)
+    messages = []
+    for j, prob in enumerate(problems):
+        mine = [out for (jj, _), out in zip(jobs, outcomes) if jj == j]
+        z, tau, message, nit, _ = max(mine, key=lambda out: out[1])  # the first of equals: deterministic
+        idx = prob.index
+        sol_message, sol_nit = message, nit
+        c_rounds = prob.count
         # rounds: whole tooth counts for the final lengths, and the real build's sphere radius
         for _ in range(o.layout_rounds):
             p = prob.point(z)
@@ -758,13 +831,14 @@ def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criter
             prob.teeth = new_teeth
             prob._memo.clear()
             z, tau, sol = prob.solve(z, maxiter=max(20, o.maxiter // 3))
+            sol_message, sol_nit = sol.message, sol.nit
         ev = prob.evaluate(z)
-        evaluations += prob.count
+        evaluations += prob.count - c_rounds
         per_mech.append((idx, float(tau)))
-        messages.append(f"mechanism {idx + 1}: {sol.message} ({sol.nit} iterations)")
-        if best is None or tau > best[1] + 1e-12:
-            best = (prob, z, tau, ev, sol)
-    prob, z, tau, ev, sol = best
+        messages.append(f"mechanism {idx + 1}: {sol_message} ({sol_nit} iterations)")
+        if best is None or tau > best[2] + 1e-12:
+            best = (prob, z, tau, ev, sol_message)
+    prob, z, tau, ev, last_message = best
     point = prob.point(z)
     feasible = tau >= 0.0
     binding = prob.binding(ev, tau)
@@ -774,8 +848,15 @@ def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criter
                f"limited by {', '.join(binding[:6])}; kept the design with the least uniform relaxation. " + msg)
     return CodesignResult(point=point, evaluation=ev, tau=float(tau), feasible=bool(feasible), binding=binding,
                           per_mechanism=tuple(per_mech), starts=total_solves, evaluations=evaluations,
-                          elapsed_s=time.perf_counter() - t_start, success=bool(sol.success), message=msg,
-                          options=o, depth=prob.depth)
+                          elapsed_s=time.perf_counter() - t_start, success=bool(feasible), message=msg,
+                          options=o, depth=prob.depth, problem=prob)
+
+
+def _solve_job(problem: CodesignProblem, z0):
+    """One SLSQP start (a job of :func:`codesign`, run here or in a worker): ``(z, tau, message, nit, evaluations)``."""
+    c0 = problem.count
+    z, tau, sol = problem.solve(z0)
+    return z, float(tau), str(sol.message), int(sol.nit), int(problem.count - c0)
 
 
 def pareto_front(problem: CodesignProblem, z_opt, epsilons, *, maxiter: int = 60, progress=None) -> list[ParetoPoint]:
