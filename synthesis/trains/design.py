@@ -93,6 +93,7 @@ class ExportSettings:
     scene: bool = True
     frames: int = 120
     figures: bool = True
+    mesh_angles: int = 720
 
 
 @dataclass(frozen=True)
@@ -330,14 +331,17 @@ def design_from_mapping(data: dict, source: str = "design") -> Design:
         raise DesignError(str(exc)) from None
 
     ex = _table(data, "export")
-    _check_keys(ex, {"teeth", "thickness_mm", "scene", "frames", "figures"}, "export")
+    _check_keys(ex, {"teeth", "thickness_mm", "scene", "frames", "figures", "mesh_angles"}, "export")
     for key in ("teeth", "scene", "figures"):
         if key in ex and not isinstance(ex[key], bool):
             raise DesignError(f"[export] {key} must be true or false, got {ex[key]!r}")
     frames = ex.get("frames", 120)
     if not isinstance(frames, int) or isinstance(frames, bool) or not 8 <= frames <= 2000:
         raise DesignError(f"[export] frames must be a whole number in [8, 2000], got {frames!r}")
-    export = ExportSettings(teeth=ex.get("teeth", True),
+    mesh_angles = ex.get("mesh_angles", 720)
+    if not isinstance(mesh_angles, int) or isinstance(mesh_angles, bool) or not 36 <= mesh_angles <= 7200:
+        raise DesignError(f"[export] mesh_angles must be a whole number in [36, 7200], got {mesh_angles!r}")
+    export = ExportSettings(teeth=ex.get("teeth", True), mesh_angles=mesh_angles,
                             thickness_mm=_num(ex, "thickness_mm", "export", default=10.0, positive=True),
                             scene=ex.get("scene", True), frames=frames, figures=ex.get("figures", True))
     opt = data.get("optimise")
@@ -395,24 +399,77 @@ def interpretations() -> list[dict]:
     return [{"closure": c, "angle_sense": a, "chain": ch} for c in _C for a in ANGLE_SENSES for ch in CHAINS]
 
 
-def reproduction_rows(report: TargetReport) -> list[dict]:
-    """Rows ``quantity, paper, ours, reproduced, note`` against Table 2 (theory) and H2 >= 300."""
+def _table2_distance(xi1: float, xi2: float, diff: float) -> float:
+    """Largest deviation (deg) of the three angles from Table 2's theoretical design."""
+    t = TABLE2_THEORY
+    return max(abs(xi1 - t["picking_angle"]), abs(xi2 - t["pushing_angle"]), abs(diff - t["angle_difference"]))
+
+
+def reproduction_rows(report: TargetReport, survey=None) -> list[dict]:
+    """Rows ``quantity, paper, ours, tolerance, reproduced, note`` against Table 2 (theory), H2 >= 300 and
+    target 2 (m >= 2.5 mm, which the paper says its design meets); with the ``survey`` of every reading
+    (:func:`survey_interpretations`), also the nearest reading and the largest module any reading allows."""
     rows = []
     for key, sym in (("picking_angle", "xi1_deg"), ("pushing_angle", "xi2_deg"),
                      ("angle_difference", "xi2_minus_xi1_deg")):
         ours = report[key].value
         paper = TABLE2_THEORY[key]
-        rows.append({"quantity": sym, "paper": paper, "ours": ours,
+        rows.append({"quantity": sym, "paper": paper, "ours": ours, "tolerance": REPRODUCTION_TOL_DEG,
                      "reproduced": bool(abs(ours - paper) <= REPRODUCTION_TOL_DEG),
                      "note": f"Table 2 theoretical design; within {REPRODUCTION_TOL_DEG:g} deg counts"})
     h = report["trajectory_height"].value
-    rows.append({"quantity": "H2_mm", "paper": ">= 300", "ours": h, "reproduced": bool(h >= 300.0),
+    rows.append({"quantity": "H2_mm", "paper": ">= 300", "ours": h, "tolerance": None, "reproduced": bool(h >= 300.0),
                  "note": "the paper reports only that the targets were met"})
+    m = report["module"]
+    rows.append({"quantity": "module_mm", "paper": ">= 2.5", "ours": m.value, "tolerance": None,
+                 "reproduced": bool(m.value >= 2.5),
+                 "note": "target 2 (m_min >= 2.5 mm), which the paper says its design meets; " + m.note})
+    if survey:
+        valid = [r for r in survey if r.get("valid")]
+        if valid:
+            near = min(valid, key=lambda r: min(_table2_distance(r["xi1_deg"], r["xi2_deg"], r["difference_deg"]),
+                                                _table2_distance(r["xi1_tip_down_deg"], r["xi2_deg"],
+                                                                 r["difference_tip_down_deg"])))
+            up = _table2_distance(near["xi1_deg"], near["xi2_deg"], near["difference_deg"])
+            dn = _table2_distance(near["xi1_tip_down_deg"], near["xi2_deg"], near["difference_tip_down_deg"])
+            x1, df, how = ((near["xi1_deg"], near["difference_deg"], "xi1 tip up") if up <= dn else
+                           (near["xi1_tip_down_deg"], near["difference_tip_down_deg"], "xi1 counted tip down"))
+            t = TABLE2_THEORY
+            n_rep = sum(1 for r in valid if r["reproduced"] or r["reproduced_tip_down"])
+            rows.append({"quantity": "nearest reading of Table 1 (xi1 / xi2 / xi2 - xi1, deg)",
+                         "paper": f"{t['picking_angle']:g} / {t['pushing_angle']:g} / {t['angle_difference']:g}",
+                         "ours": f"{x1:.2f} / {near['xi2_deg']:.2f} / {df:.2f}",
+                         "tolerance": REPRODUCTION_TOL_DEG, "reproduced": False if n_rep == 0 else None,
+                         "note": f"{near['closure']}, {near['angle_sense']}, chain {near['chain']}, {how}; "
+                                 f"{n_rep} of {len(valid)} computable readings reproduce Table 2 "
+                                 f"({len(survey) - len(valid)} refused: not a pitch curve)"})
+            best = max(valid, key=lambda r: r["module_mm"])
+            shift = max(valid, key=lambda r: r["module_best_shift_mm"])
+            rows.append({"quantity": "largest module any reading of Table 1 allows (mm)", "paper": ">= 2.5",
+                         "ours": best["module_mm"], "tolerance": None, "reproduced": bool(best["module_mm"] >= 2.5),
+                         "note": f"no reading allows a 2.5 mm module: the best is {best['closure']} "
+                                 f"({best['module_mm']:.3f} mm by target 2's rule, no profile shift; "
+                                 f"{shift['module_best_shift_mm']:.3f} mm with the best V-zero shift "
+                                 f"x = {shift['best_shift']:+.2f}, {shift['closure']}); every other closure has "
+                                 "a corner or a near-cusp"})
     return rows
 
 
+def _best_shift_module(train, settings: TargetSettings) -> tuple[float, float]:
+    """The largest module target 2 allows over profile shifts x in [-0.5, 0.5] (steps of 0.01): (m, x)."""
+    from .bezier import train_geometry
+    from .targets import module_target
+
+    geo = train_geometry(train.gears, fast=train.fast)
+    best = (-1.0, 0.0)
+    for x in np.round(np.arange(-0.5, 0.5001, 0.01), 2):
+        m = module_target(train, settings, profile_shift=float(x), geometry=geo).value
+        best = max(best, (m, float(x)))
+    return best
+
+
 def survey_interpretations(design: Design | None = None, *, fast: bool = True) -> list[dict]:
-    """Table 1 under every interpretation: the Table 2 quantities, targets met, or why it is refused."""
+    """Table 1 under every interpretation: the Table 2 quantities, the module, targets met, or why it is refused."""
     base = design or table1_design()
     out = []
     for it in interpretations():
@@ -426,16 +483,61 @@ def survey_interpretations(design: Design | None = None, *, fast: bool = True) -
             continue
         tip_down = evaluate_targets(train, d.arm, replace(d.targets, picking_angle_positive="tip_down"),
                                     plant_spacing=d.plant_spacing)
-        rows = reproduction_rows(rep)
+        rows = reproduction_rows(rep)[:4]
+        m_shift, x_best = _best_shift_module(train, d.targets)
         row.update(valid=True, physically_consistent=train.physically_consistent,
                    centre_distance_mm=train.centre_distances[0],
                    xi1_deg=rep["picking_angle"].value, xi2_deg=rep["pushing_angle"].value,
                    difference_deg=rep["angle_difference"].value, H2_mm=rep["trajectory_height"].value,
                    xi1_tip_down_deg=tip_down["picking_angle"].value,
                    difference_tip_down_deg=tip_down["angle_difference"].value,
+                   module_mm=rep["module"].value, module_best_shift_mm=m_shift, best_shift=x_best,
                    targets_met=sum(t.passed for t in rep.targets),
                    reproduced=all(r["reproduced"] for r in rows),
-                   reproduced_tip_down=all(r["reproduced"] for r in reproduction_rows(tip_down)))
+                   reproduced_tip_down=all(r["reproduced"] for r in reproduction_rows(tip_down)[:4]))
+        out.append(row)
+    return out
+
+
+def assembly_phase_scan(design: Design | None = None, *, step_deg: float = 1.0, fast: bool = True) -> list[dict]:
+    """Table 1 under every computable reading with the sun's assembly phase as a free angle.
+
+    The sun's pitch curve is turned by ``phase`` in its body frame (every theta_i + phase; the carrier,
+    the arm and their initial angles unchanged), ``phase`` over a turn in steps of ``step_deg``. Per
+    reading: the phase nearest Table 2 (the largest of the three angle deviations, xi1 counted tip up
+    or tip down, whichever is nearer) and every phase within 1 deg of all three. Table 1 gives no such
+    angle, so a match here would say nothing for the reading: with one free angle many fit.
+    """
+    base = design or table1_design()
+    out = []
+    phases = np.arange(0.0, 360.0, step_deg)
+    for it in interpretations():
+        d0 = replace(base.with_curve(closure=it["closure"], angle_sense=it["angle_sense"]), chain=it["chain"])
+        row = dict(it, matches=[], best=None)
+        try:
+            d0.pitch_curve()
+        except GearError:
+            continue
+        th = np.asarray(d0.curve["theta_deg"], dtype=float)
+        for ph in phases:
+            d = d0.with_curve(theta_deg=[float(v) for v in th + ph])
+            try:
+                train, rep = d.evaluate(fast=fast, refine=False, n=721)
+            except GearError:
+                continue
+            xi2 = rep["pushing_angle"].value
+            up = rep["picking_angle"].value
+            cand = []
+            for x1, sense in ((up, "tip_up"), (-up, "tip_down")):
+                diff = xi2 - x1
+                cand.append((_table2_distance(x1, xi2, diff), x1, diff, sense))
+            dist, x1, diff, sense = min(cand)
+            entry = {"phase_deg": float(ph), "xi1_deg": x1, "xi2_deg": xi2, "difference_deg": diff,
+                     "xi1_positive": sense, "deviation_deg": dist}
+            if row["best"] is None or dist < row["best"]["deviation_deg"]:
+                row["best"] = entry
+            if dist <= REPRODUCTION_TOL_DEG:
+                row["matches"].append(entry)
         out.append(row)
     return out
 
@@ -445,7 +547,13 @@ def survey_interpretations(design: Design | None = None, *, fast: bool = True) -
 # -----------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class DesignResult:
-    """What :func:`run_design` computed and wrote."""
+    """What :func:`run_design` computed and wrote (``as_dict()`` is ``result.json``).
+
+    ``gear_checks``: one :class:`~synthesis.gears.checks.GearChecks` per mesh (full path, with the
+    meshing simulation's checks joined when the teeth are cut); ``meshes``: the
+    :class:`~synthesis.gears.meshing.MeshReport` of each mesh; ``teeth``/``module``: the tooth count
+    and module of target 2 (every gear has the same); ``figures``: figure files by stem.
+    """
 
     design: Design
     train: Train
@@ -457,27 +565,76 @@ class DesignResult:
     files: tuple = ()
     notes: tuple = ()
     elapsed_s: float = 0.0
+    meshes: tuple = ()
+    teeth: int | None = None
+    module: float = math.nan
+    teeth_cut: bool = False
+    figures: dict = field(default_factory=dict)
+    source: str = ""
+
+    @property
+    def requirements_passed(self) -> bool:
+        """All ten targets met."""
+        return self.report.passed
+
+    @property
+    def gears_passed(self) -> bool:
+        """Every gear check of every mesh passes (the meshing simulation's included)."""
+        return bool(self.gear_checks) and all(g.passed for g in self.gear_checks)
+
+    @property
+    def passed(self) -> bool:
+        return self.requirements_passed and self.gears_passed
+
+    def requirement_rows(self) -> list[dict]:
+        """The ten targets as ``requirements`` rows of DESIGN.md's contract (the keys of a ``spatial_2r``
+        design's rows: number, name, value, bound, margin, normalized_margin, pass, unit, definition)."""
+        rows = []
+        for k, t in enumerate(self.report.targets):
+            r = t.row()
+            rows.append({"number": k + 1, "name": r["name"], "symbol": r["symbol"], "value": r["value"],
+                         "bound": r["bound"], "margin": r["margin"], "normalized_margin": r["normalised_margin"],
+                         "pass": r["pass"], "unit": r["unit"], "definition": r["note"], "waived": False})
+        return rows
+
+    def gear_train(self) -> dict:
+        tr, d = self.train, self.design
+        return {"builder": "synthesis.trains (seed 000: three 1:1 meshes per arm)", "chain": tr.chain,
+                "physically_consistent": tr.physically_consistent,
+                "centre_distances_mm": list(tr.centre_distances), "closure_errors_rad": list(tr.closure_errors),
+                "centre_distance_iterations": [m.iterations for m in tr.meshes],
+                "methods": [m.method for m in tr.meshes],
+                "pitch_radius_range_mm": [[g.min_radius, g.max_radius] for g in tr.gears],
+                "teeth": self.teeth, "module_mm": self.module, "teeth_cut": self.teeth_cut,
+                "profile_shift": dict(zip(("sun", "I", "II", "planet_I"), d.gears.shifts)),
+                "backlash_mm": d.gears.backlash_mm if self.teeth_cut else None,
+                "pressure_angle_deg": d.targets.pressure_angle_deg}
 
     def as_dict(self) -> dict:
-        tr = self.train
+        gear_margins = [c.normalized_margin for g in self.gear_checks for c in g.checks
+                        if c.normalized_margin is not None]
         d = {
             "kind": KIND,
+            "name": self.design.name,
+            "source": self.source,
             "design": self.design.as_dict(),
-            "train": {"chain": tr.chain, "physically_consistent": tr.physically_consistent,
-                      "centre_distances_mm": list(tr.centre_distances),
-                      "closure_errors_rad": list(tr.closure_errors),
-                      "centre_distance_iterations": [m.iterations for m in tr.meshes],
-                      "methods": [m.method for m in tr.meshes],
-                      "pitch_radius_range_mm": [[g.min_radius, g.max_radius] for g in tr.gears]},
+            "requirements": self.requirement_rows(),
+            "requirements_passed": self.requirements_passed,
+            "gears": [g.as_dict() for g in self.gear_checks],
+            "gears_passed": self.gears_passed,
+            "passed": self.passed,
+            "reproduction": list(self.reproduction),
+            "train": self.gear_train(),
+            "gear_train": self.gear_train(),
+            "meshing": [m.summary() for m in self.meshes],
             "targets": self.report.rows(),
             "positions_deg": {k: (math.degrees(v) if isinstance(v, float) and k not in ("ground_y", "planting_x_abs")
                                   else v) for k, v in self.report.positions.items()},
-            "passed": self.report.passed,
             "smallest_normalised_margin": self.report.min_margin,
-            "gears": [g.as_dict() for g in self.gear_checks],
-            "reproduction": list(self.reproduction),
+            "smallest_gear_margin": min(gear_margins) if gear_margins else None,
             "interpretations": list(self.interpretations),
-            "files": list(self.files),
+            "figures": dict(self.figures),
+            "files": [Path(f).name for f in self.files],
             "notes": list(self.notes),
             "elapsed_s": self.elapsed_s,
         }
@@ -514,19 +671,25 @@ def _trajectory_csv(motion) -> str:
 def run_design(path_or_dict, out_dir, *, optimise: bool | None = None, progress: bool = False) -> DesignResult:
     """Evaluate a ``kind = "differential_bezier"`` design and write its files into ``out_dir``.
 
-    Writes ``result.json``, ``targets.csv``, ``trajectory.csv``, the gear files of
-    :func:`synthesis.trains.export.write_train_files` (teeth when target 2 gives 3 to 400
-    teeth), ``scene.html`` (static meshcat), figures (``trajectory.png``, ``gears.png``,
-    ``targets.png``) and, with ``[optimise]`` (or ``optimise=True``), ``optimised.toml``
-    and the optimised design's targets. Every file is written to a temporary file and
-    renamed into place. Returns a :class:`DesignResult` (``as_dict()`` is ``result.json``).
+    The ten targets and the gear checks of the three meshes (full path); when target 2 gives 3 to 400
+    teeth, the teeth of gears 1-4 (rack cutter, the design's profile shifts and backlash, tooth phases
+    along the chain) and the meshing of each mesh over a carrier turn
+    (:func:`synthesis.trains.gearing.simulate_train_meshes`, whose checks join the mesh's). Writes
+    ``result.json`` (DESIGN.md's contract: ``requirements``, ``gears``, ``reproduction``),
+    ``report.html``, ``targets.csv``, ``trajectory.csv``, the gear files of
+    :func:`synthesis.trains.export.write_train_files` (pitch and mesh CSVs, one DXF and one STL per
+    gear, the assembled DXF), ``scene.html`` (static meshcat, animated), figures and, with
+    ``[optimise]`` (or ``optimise=True``), ``optimised.toml`` and the optimised design's targets.
+    Every file is written to a temporary file and renamed into place.
     """
-    from ..gears.checks import check_planar_pair
-    from .export import write_text_atomic, write_train_files
-    from .figures import plot_gears, plot_targets, plot_trajectories, save_figure
+    from ..viz.train_report import train_report_html
+    from .export import cut_train, write_text_atomic, write_train_files
+    from .figures import plot_gears, plot_meshing, plot_targets, plot_teeth, plot_trajectories, save_figure
+    from .gearing import simulate_train_meshes, train_gear_checks
 
     t0 = time.perf_counter()
     design = read_design(path_or_dict)
+    source = str(path_or_dict) if isinstance(path_or_dict, (str, Path)) else "(mapping)"
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise DesignError(f"{out}: exists and is not a directory; give a directory for the outputs")
@@ -535,7 +698,8 @@ def run_design(path_or_dict, out_dir, *, optimise: bool | None = None, progress:
     except GearError as exc:
         raise DesignError(str(exc)) from None
     train = design.train()
-    report = evaluate_targets(train, design.arm, design.targets, plant_spacing=design.plant_spacing)
+    report = evaluate_targets(train, design.arm, design.targets, plant_spacing=design.plant_spacing,
+                              profile_shift=design.gears.profile_shift)
     motion = train_motion(train, design.arm, plant_spacing=design.plant_spacing, n=721)
     files: list[str] = []
     notes: list[str] = []
@@ -544,16 +708,20 @@ def run_design(path_or_dict, out_dir, *, optimise: bool | None = None, progress:
                      "which a rigid gear cannot; the gear files show the geometric assembly")
     m = report["module"]
     teeth = int(m.note.split()[0])
-    checks = []
-    for lab, mesh in zip(("sun_I", "I_II", "II_planet_I"), train.meshes):
-        if mesh.pair is not None:
-            checks.append(check_planar_pair(mesh.pair, module=m.value, name=f"mesh_{lab}"))
+    checks = train_gear_checks(train, m.value, design.targets, design.gears)
     use_teeth = design.export.teeth and 3 <= teeth <= 400
     if design.export.teeth and not use_teeth:
         notes.append(f"no teeth cut: the pitch curves' sharpest point allows only {teeth} teeth "
-                     f"(module {m.value:.4g} mm); pitch curves exported only")
-    gf = write_train_files(out, train, design.arm, teeth=teeth if use_teeth else None,
-                           thickness=design.export.thickness_mm)
+                     f"(module {m.value:.4g} mm); pitch curves exported only, no meshing simulated")
+    cut, meshes = None, []
+    if use_teeth:
+        cut = cut_train(train, teeth, pressure_angle_deg=design.targets.pressure_angle_deg,
+                        addendum=design.targets.addendum, dedendum=design.gears.dedendum,
+                        profile_shifts=design.gears.shifts, backlash=design.gears.backlash_mm)
+        meshes = simulate_train_meshes(train, cut, n_angles=design.export.mesh_angles)
+        lim = design.gears.contact_ratio_min
+        checks = [replace(g, checks=g.checks + rep.checks(contact_ratio_limit=lim)) for g, rep in zip(checks, meshes)]
+    gf = write_train_files(out, train, design.arm, cut=cut, thickness=design.export.thickness_mm, meshes=meshes)
     files += gf["csv"] + gf["dxf"] + gf["stl"]
     files.append(str(write_text_atomic(out / "trajectory.csv", _trajectory_csv(motion))))
     tlines = ["name,symbol,value,bound,margin,normalised_margin,pass,unit"]
@@ -564,15 +732,23 @@ def run_design(path_or_dict, out_dir, *, optimise: bool | None = None, progress:
     if design.export.scene:
         from .scene import write_scene_html
 
-        files.append(str(write_scene_html(out / "scene.html", train, design.arm, frames=design.export.frames)))
+        files.append(str(write_scene_html(out / "scene.html", train, design.arm, frames=design.export.frames,
+                                          cut=cut)))
+    figures: dict[str, list[str]] = {}
     if design.export.figures:
-        files.append(str(save_figure(plot_trajectories(motion, report), out / "trajectory.png")))
-        files.append(str(save_figure(plot_gears(train, design.arm), out / "gears.png")))
-        files.append(str(save_figure(plot_targets(report), out / "targets.png")))
+        figs = {"trajectory": plot_trajectories(motion, report), "gears": plot_gears(train, design.arm),
+                "targets": plot_targets(report)}
+        if cut is not None:
+            figs["teeth"] = plot_teeth(train, design.arm, cut)
+            figs["meshing"] = plot_meshing(meshes)
+        for stem, fig in figs.items():
+            path = save_figure(fig, out / f"{stem}.png")
+            figures[stem] = [path.name]
+            files.append(str(path))
     repro, survey = (), ()
     if design.compare_with == "table2":
-        repro = tuple(reproduction_rows(report))
         survey = tuple(survey_interpretations(design))
+        repro = tuple(reproduction_rows(report, survey))
     opt_result = None
     if optimise or (optimise is None and design.optimise is not None):
         from .optimise import OptimiseSettings, optimise as _optimise
@@ -581,15 +757,21 @@ def run_design(path_or_dict, out_dir, *, optimise: bool | None = None, progress:
         opt_result = _optimise(design, settings)
         files.append(str(write_text_atomic(out / "optimised.toml", opt_result.design.to_toml())))
         if design.export.figures:
-            files.append(str(save_figure(plot_targets(opt_result.report), out / "optimised_targets.png")))
+            path = save_figure(plot_targets(opt_result.report), out / "optimised_targets.png")
+            figures["optimised_targets"] = [path.name]
+            files.append(str(path))
     result = DesignResult(design=design, train=train, report=report, gear_checks=tuple(checks),
                           reproduction=repro, interpretations=survey, optimisation=opt_result,
-                          files=tuple(files + [str(out / "result.json")]), notes=tuple(notes),
-                          elapsed_s=time.perf_counter() - t0)
-    write_text_atomic(out / "result.json", json.dumps(result.as_dict(), indent=2) + "\n")
+                          files=tuple(files + [str(out / "result.json"), str(out / "report.html")]),
+                          notes=tuple(notes), elapsed_s=time.perf_counter() - t0, meshes=tuple(meshes),
+                          teeth=teeth if teeth < 10 ** 9 else None, module=m.value, teeth_cut=cut is not None,
+                          figures=figures, source=source)
+    doc = result.as_dict()
+    write_text_atomic(out / "result.json", json.dumps(doc, indent=2) + "\n")
+    write_text_atomic(out / "report.html", train_report_html(doc, figures))
     return result
 
 
 __all__ = ["KIND", "FAMILIES", "Design", "DesignResult", "ExportSettings", "TABLE2_THEORY", "TABLE2_PROTOTYPE",
            "REPRODUCTION_TOL_DEG", "table1_design", "design_from_mapping", "read_design", "example_design", "paper_design",
-           "interpretations", "reproduction_rows", "survey_interpretations", "run_design"]
+           "interpretations", "reproduction_rows", "survey_interpretations", "assembly_phase_scan", "run_design"]

@@ -29,6 +29,10 @@ from .kinematics import ArmParameters, Train, relative_angles
 
 TWO_PI = 2.0 * math.pi
 GEAR_NAMES = ("sun", "I", "II", "planet_I", "III", "IV", "planet_II")
+#: Which of gears 1-4 each of the seven is (arm II's are congruent copies of arm I's).
+BASE = (0, 1, 2, 3, 1, 2, 3)
+#: The three meshes of one arm, as file stems: gear_<stage>_pitch.csv, gear_<stage>_mesh.csv.
+STAGES = ("sun_I", "I_II", "II_planet_I")
 
 
 def write_text_atomic(path, text: str) -> Path:
@@ -66,16 +70,23 @@ def tooth_phases(train: Train, teeth: int) -> list[float]:
 
 
 def cut_train(train: Train, teeth: int, *, n_points: int = 4096, steps_per_tooth: int = 16,
-              pressure_angle_deg: float = 20.0) -> list[ToothedGear]:
-    """Rack-cut gears 1-4 (arm II's are congruent copies) with ``teeth`` teeth each."""
+              pressure_angle_deg: float = 20.0, addendum: float = 1.0, dedendum: float = 1.25,
+              profile_shifts=(0.0, 0.0, 0.0, 0.0), backlash: float = 0.0) -> list[ToothedGear]:
+    """Rack-cut gears 1-4 (arm II's are congruent copies) with ``teeth`` teeth each.
+
+    ``profile_shifts``: x of gears 1-4 (:func:`synthesis.trains.targets.gear_shifts` makes every mesh
+    V-zero); ``backlash`` (mm) thins every tooth by half of it on the pitch curve, so that each mesh
+    has that circumferential backlash (:func:`synthesis.gears.teeth.rack_cut`).
+    """
     if teeth < 3 or teeth > 400:
         raise GearError(f"{teeth} teeth cannot be cut here (3 .. 400); the pitch curves are too sharp "
                         "for a useful module, change the design")
     phases = tooth_phases(train, teeth)
     out = []
-    for name, curve, ph in zip(GEAR_NAMES[:4], train.gears, phases):
+    for name, curve, ph, x in zip(GEAR_NAMES[:4], train.gears, phases, profile_shifts):
         out.append(rack_cut(curve.points(n_points), int(teeth), phase=ph, steps_per_tooth=steps_per_tooth,
-                            pressure_angle_deg=pressure_angle_deg, name=name))
+                            pressure_angle_deg=pressure_angle_deg, addendum=addendum, dedendum=dedendum,
+                            profile_shift=float(x), backlash=backlash, name=name))
     return out
 
 
@@ -94,15 +105,33 @@ def gear_poses(train: Train, arm: ArmParameters, psi: float) -> dict[str, tuple[
     return out
 
 
-def write_train_files(out_dir, train: Train, arm: ArmParameters, *, teeth: int | None,
-                      thickness: float = 10.0) -> dict[str, list[str]]:
-    """CSV for the three meshes, the assembled DXF and (with teeth) one STL per gear."""
+def write_train_files(out_dir, train: Train, arm: ArmParameters, *, cut: list[ToothedGear] | None = None,
+                      thickness: float = 10.0, meshes=(), teeth: int | None = None) -> dict[str, list[str]]:
+    """The gear files of a train (DESIGN.md's names).
+
+    * ``gear_<stage>_pitch.csv`` per mesh (``sun_I``, ``I_II``, ``II_planet_I``; the pair's columns, as
+      seed 002's ``gear_stage1_planar_pitch.csv``) and ``gear_<stage>_mesh.csv`` (the meshing
+      simulation's table, when ``meshes`` are given); ``pitch_curves.csv``: the seven body curves;
+    * ``gear_<name>.dxf`` per gear (body frame: outline and pitch curve) and ``train_assembled.dxf``
+      (all seven at carrier angle 0, in the frame of the sun's axis);
+    * ``gear_<name>.stl`` per gear: the toothed outline (``cut``, gears 1-4 from :func:`cut_train`;
+      arm II's are congruent copies) or, without teeth, the pitch curve, extruded ``thickness`` mm.
+
+    ``teeth`` (without ``cut``): cut them here with that count.
+    """
+    from shapely.geometry import Polygon
+
+    from ..atomic import write_bytes
+    from ..gears.export import extrude_polygon
+    from ..gears.meshing import write_mesh_csv
+
     out = Path(out_dir)
     files: dict[str, list[str]] = {"csv": [], "dxf": [], "stl": []}
-    labels = ("sun_I", "I_II", "II_planet_I")
-    for lab, mesh in zip(labels, train.meshes):
+    for lab, mesh in zip(STAGES, train.meshes):
         if mesh.pair is not None:
-            files["csv"].append(str(write_planar_pitch_csv(out / f"mesh_{lab}.csv", mesh.pair)))
+            files["csv"].append(str(write_planar_pitch_csv(out / f"gear_{lab}_pitch.csv", mesh.pair)))
+    for lab, rep in zip(STAGES, meshes):
+        files["csv"].append(str(write_mesh_csv(out / f"gear_{lab}_mesh.csv", rep)))
     # all seven body curves in one table
     rows = ["# seven pitch curves in their body frames (mm); arm II's gears are congruent copies",
             "gear,angle_rad,radius_mm,x_mm,y_mm"]
@@ -113,25 +142,33 @@ def write_train_files(out_dir, train: Train, arm: ArmParameters, *, teeth: int |
         rows += [f"{name},{x:.12g},{y:.12g},{y * math.cos(x):.12g},{y * math.sin(x):.12g}" for x, y in zip(a, r)]
     files["csv"].append(str(write_text_atomic(out / "pitch_curves.csv", "\n".join(rows) + "\n")))
 
+    if cut is None and teeth:
+        cut = cut_train(train, teeth)
     poses = gear_poses(train, arm, 0.0)
     layers: dict[str, list[np.ndarray]] = {}
-    cut = cut_train(train, teeth) if teeth else None
     for k, name in enumerate(GEAR_NAMES):
-        base = (0, 1, 2, 3, 1, 2, 3)[k]
+        base = BASE[k]
         centre, ang = poses[name]
         c, s = math.cos(ang), math.sin(ang)
         rot = np.array([[c, -s], [s, c]])
-        layers[f"{name}_pitch"] = [train.gears[base].points(1024) @ rot.T + centre]
+        pitch = train.gears[base].points(1024)
+        layers[f"{name}_pitch"] = [pitch @ rot.T + centre]
+        own = {f"{name}_pitch": [pitch]}
         if cut is not None:
             g = cut[base]
             for key, rings in gear_layers(g, offset=centre, angle=ang).items():
                 if key.endswith("_outline"):
                     layers[f"{name}_outline"] = rings
+            own[f"{name}_outline"] = [g.outline] + list(g.holes)
+        files["dxf"].append(str(write_outlines_dxf(out / f"gear_{name}.dxf", own)))
+        if cut is not None:
+            g = cut[base]
+            files["stl"].append(str(write_gear_stl(out / f"gear_{name}.stl", g, thickness)))
+        else:
+            mesh = extrude_polygon(Polygon(pitch), thickness)
+            files["stl"].append(str(write_bytes(out / f"gear_{name}.stl", mesh.export(file_type="stl"))))
     files["dxf"].append(str(write_outlines_dxf(out / "train_assembled.dxf", layers)))
-    if cut is not None:
-        for g in cut:
-            files["stl"].append(str(write_gear_stl(out / f"gear_{g.name}.stl", g, thickness)))
     return files
 
 
-__all__ = ["GEAR_NAMES", "write_text_atomic", "tooth_phases", "cut_train", "gear_poses", "write_train_files"]
+__all__ = ["GEAR_NAMES", "BASE", "STAGES", "write_text_atomic", "tooth_phases", "cut_train", "gear_poses", "write_train_files"]

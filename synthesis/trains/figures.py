@@ -13,9 +13,14 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .export import GEAR_NAMES, gear_poses
+from .export import BASE, GEAR_NAMES, gear_poses
 from .kinematics import ArmParameters, Train, TrainMotion
 from .targets import TargetReport
+
+
+#: The tip trajectory's colour, as in seed 002's figures and scenes (magenta is used nowhere else, so a
+#: screenshot can be checked for it: tests/test_browser.py).
+TRAJECTORY = "#ff00ff"
 
 
 def _figure(w: float = 7.0, h: float = 5.0) -> Figure:
@@ -28,7 +33,7 @@ def plot_trajectories(motion: TrainMotion, report: TargetReport | None = None, a
     """Relative trajectories of both tips (eqs. 18-19) with the key positions; returns the axes' figure."""
     fig = ax.figure if ax is not None else _figure()
     ax = ax or fig.add_subplot(1, 1, 1)
-    ax.plot(*motion.arm1.J.T, color="k", lw=1.5, label="tip J, arm I")
+    ax.plot(*motion.arm1.J.T, color=TRAJECTORY, lw=1.5, label="tip J, arm I")
     ax.plot(*motion.arm2.J.T, color="0.6", lw=1.0, ls="--", label="tip J, arm II")
     ax.plot(*motion.arm1.G.T, color="tab:orange", lw=0.8, label="inflection point G")
     ax.plot([0], [0], "k+", ms=10)
@@ -110,6 +115,54 @@ def plot_targets(report: TargetReport, ax=None):
     return fig
 
 
+def plot_teeth(train: Train, arm: ArmParameters, cut, psi: float = 0.0, ax=None):
+    """The seven toothed gears in place at carrier angle ``psi`` (rad), ``cut`` = gears 1-4 from
+    :func:`synthesis.trains.export.cut_train` (arm II's are congruent copies)."""
+    fig = ax.figure if ax is not None else _figure(7, 7)
+    ax = ax or fig.add_subplot(1, 1, 1)
+    poses = gear_poses(train, arm, psi)
+    colours = ("tab:red", "tab:blue", "tab:green", "tab:purple")
+    for name, b in zip(GEAR_NAMES, BASE):
+        c, ang = poses[name]
+        rot = np.array([[math.cos(ang), -math.sin(ang)], [math.sin(ang), math.cos(ang)]])
+        q = cut[b].outline @ rot.T + c
+        ax.fill(*q.T, color=colours[b], alpha=0.35, lw=0)
+        ax.plot(*np.vstack([q, q[:1]]).T, color=colours[b], lw=0.6)
+        p = train.gears[b].points(720) @ rot.T + c
+        ax.plot(*np.vstack([p, p[:1]]).T, color="0.3", lw=0.4, ls=":")
+        ax.text(c[0], c[1], name, fontsize=7, ha="center")
+    ax.set_aspect("equal")
+    ax.grid(True, alpha=0.3)
+    g = cut[0]
+    ax.set_title(f"teeth: {g.teeth} per gear, module {g.module:.3f} mm, carrier at {math.degrees(psi):.0f} deg")
+    return fig
+
+
+def plot_meshing(meshes, ax=None):
+    """Each mesh over one turn of its driver: smallest clearance, backlash range and contact ratio
+    (the :class:`~synthesis.gears.meshing.MeshReport` of each)."""
+    fig = ax.figure if ax is not None else _figure(8, 6)
+    axs = [ax] if ax is not None else [fig.add_subplot(3, 1, k + 1) for k in range(3)]
+    for rep in meshes:
+        deg = np.degrees(rep.driver_angle)
+        axs[0].plot(deg, rep.clearance, lw=0.8, label=rep.name)
+        if len(axs) > 1:
+            axs[1].plot(deg, rep.backlash, lw=0.8, label=rep.name)
+            axs[2].plot(deg, rep.contact_ratio_forward, lw=0.8, label=rep.name)
+    axs[0].axhline(0.0, color="tab:red", lw=0.8)
+    axs[0].set_ylabel("clearance (mm)")
+    axs[0].legend(fontsize=7, loc="upper right")
+    axs[0].set_title("meshing over one carrier turn (< 0: interference)")
+    if len(axs) > 1:
+        axs[1].set_ylabel("backlash (mm)")
+        axs[2].set_ylabel("contact ratio")
+        axs[2].axhline(1.2, color="tab:red", lw=0.8, ls="--")
+        axs[2].set_xlabel("driver angle (deg)")
+    for a in axs:
+        a.grid(True, alpha=0.3)
+    return fig
+
+
 def save_figure(fig: Figure, path) -> Path:
     """PNG through a temporary file renamed into place."""
     from ..atomic import write_bytes
@@ -121,4 +174,5 @@ def save_figure(fig: Figure, path) -> Path:
     return write_bytes(path, buf.getvalue())
 
 
-__all__ = ["plot_trajectories", "plot_absolute", "plot_gears", "plot_targets", "save_figure"]
+__all__ = ["TRAJECTORY", "plot_trajectories", "plot_absolute", "plot_gears", "plot_targets", "plot_teeth",
+           "plot_meshing", "save_figure"]

@@ -47,6 +47,7 @@ class GearSettings:
     hub_radius_mm: float = 10.0
     tip_thickness_min: float = 0.25
     contact_ratio_min: float = 1.2
+    backlash_mm: float = 0.1
 
     def __post_init__(self):
         for f in fields(self):
@@ -59,8 +60,9 @@ class GearSettings:
         for name in ("dedendum", "max_pressure_deviation_deg", "tip_thickness_min", "contact_ratio_min"):
             if getattr(self, name) <= 0:
                 raise InputError(f"[gears] {name} must be > 0, got {getattr(self, name)!r}")
-        if self.hub_radius_mm < 0:
-            raise InputError(f"[gears] hub_radius_mm must be >= 0, got {self.hub_radius_mm!r}")
+        for name in ("hub_radius_mm", "backlash_mm"):
+            if getattr(self, name) < 0:
+                raise InputError(f"[gears] {name} must be >= 0, got {getattr(self, name)!r}")
 
     @classmethod
     def from_mapping(cls, data: dict) -> "GearSettings":
@@ -94,11 +96,6 @@ def train_gear_checks(train: Train, module: float, targets: TargetSettings = Tar
             shaper_teeth=targets.shaper_teeth, profile_shift=(x[k], x[k + 1]),
             tip_thickness_min=gears.tip_thickness_min, contact_ratio_min=gears.contact_ratio_min))
     return out
-
-
-def _signed_rho(kappa: np.ndarray) -> np.ndarray:
-    k = np.asarray(kappa, dtype=float)
-    return np.where(np.abs(k) > 1e-6, 1.0 / np.where(k == 0, 1.0, k), 1e6)
 
 
 def fast_gear_checks(train: Train, module: float, targets: TargetSettings = TargetSettings(),
@@ -138,11 +135,40 @@ def fast_gear_checks(train: Train, module: float, targets: TargetSettings = Targ
         kd = np.interp(np.mod(mesh.contact_offset - gamma, 2 * math.pi), grid, geo[k].curvature, period=2 * math.pi)
         body2 = np.mod(math.pi - mesh.driven_angle(gamma), 2 * math.pi)
         kv = np.interp(body2, grid, geo[k + 1].curvature, period=2 * math.pi)
-        eps = float(np.min(equivalent_contact_ratio(_signed_rho(kd), _signed_rho(kv), m, a0, ha,
-                                                    (xs[k], xs[k + 1]))))
+        eps = float(np.min(equivalent_contact_ratio(kd, kv, (ha + xs[k]) * m, (ha + xs[k + 1]) * m, m, a0)))
         out.append(Check(f"contact_ratio_equivalent_{lab}", eps, f">= {gears.contact_ratio_min:g}",
                          eps >= gears.contact_ratio_min, "", gears.contact_ratio_min))
     return out
 
 
-__all__ = ["GearSettings", "MESH_LABELS", "GEAR_LABELS", "train_gear_checks", "fast_gear_checks"]
+def mesh_pairs(train: Train, cut) -> list:
+    """The three meshes as :class:`~synthesis.gears.teeth.ToothedPair` of the train's own cut gears (``cut``:
+    gears 1-4 from :func:`synthesis.trains.export.cut_train`, tooth phases along the chain), each in its
+    pair's frame: the pair's driver is the driver's body frame turned by ``-contact_offset``."""
+    import dataclasses
+
+    from ..gears.teeth import ToothedPair
+
+    def turned(g, angle):
+        if not angle:
+            return g
+        c, s_ = math.cos(angle), math.sin(angle)
+        R = np.array([[c, s_], [-s_, c]])            # row vectors: p @ R = rotation by angle
+        return dataclasses.replace(g, outline=g.outline @ R, holes=tuple(h @ R for h in g.holes),
+                                   pitch_curve=g.pitch_curve @ R)
+
+    return [ToothedPair(pair=mesh.pair, driver=turned(cut[k], -mesh.contact_offset), driven=cut[k + 1])
+            for k, mesh in enumerate(train.meshes)]
+
+
+def simulate_train_meshes(train: Train, cut, *, n_angles: int = 720) -> list:
+    """:func:`synthesis.gears.meshing.simulate_mesh` of each of the three meshes over one turn of its driver
+    (one carrier turn turns every gear of the train once relative to the carrier)."""
+    from ..gears.meshing import simulate_mesh
+
+    return [simulate_mesh(tp, name=f"mesh_{lab}", n_angles=n_angles)
+            for lab, tp in zip(MESH_LABELS, mesh_pairs(train, cut))]
+
+
+__all__ = ["GearSettings", "MESH_LABELS", "GEAR_LABELS", "train_gear_checks", "fast_gear_checks", "mesh_pairs",
+           "simulate_train_meshes"]

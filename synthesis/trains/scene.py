@@ -6,9 +6,11 @@ window that keeps the scene in memory instead of talking to a ZeroMQ server
 meshcat's viewer script inlined, exactly as the server would.
 
 Scene (units: metres, as three.js expects; the train's plane is x-y, +z towards
-the viewer): the seven pitch curves (extruded thin plates), the carrier line, both
-arms as boxes from the planet centre to the tip, both relative trajectories, and
-an animation of one carrier turn.
+the viewer): the seven gears (their toothed outlines when the teeth are cut, else the
+pitch curves, as plates), the carrier line, both arms as boxes from the planet centre
+to the tip, both relative trajectories (arm I's in magenta, #ff00ff, the colour seed
+002's scene gives its trajectory and uses nowhere else), and an animation of one carrier
+turn in which every gear turns about its own axis on the turning carrier.
 """
 from __future__ import annotations
 
@@ -22,6 +24,8 @@ from .export import GEAR_NAMES, gear_poses, write_text_atomic
 from .kinematics import ArmParameters, Train, train_motion
 
 MM = 1e-3
+#: Arm I's tip trajectory: magenta, as in seed 002's scene (tests/test_browser.py looks for it).
+TRAJECTORY = 0xFF00FF
 COLOURS = {"sun": 0xC0392B, "I": 0x2980B9, "II": 0x27AE60, "planet_I": 0x8E44AD,
            "III": 0x2980B9, "IV": 0x27AE60, "planet_II": 0x8E44AD}
 
@@ -55,6 +59,19 @@ class StaticWindow:
                 "</style></body></html>\n")
 
 
+def _solid(outline_mm: np.ndarray, thickness_mm: float, z_mm: float):
+    """A plate over a toothed outline (Shapely's constrained triangulation, as the STL files)."""
+    import meshcat.geometry as g
+    from shapely.geometry import Polygon
+
+    from ..gears.export import extrude_polygon
+
+    mesh = extrude_polygon(Polygon(outline_mm), thickness_mm)
+    v = np.asarray(mesh.vertices, dtype=float) * MM
+    v[:, 2] += z_mm * MM
+    return g.TriangularMeshGeometry(v, np.asarray(mesh.faces, dtype=np.uint32))
+
+
 def _plate(points_mm: np.ndarray, thickness_mm: float, z_mm: float):
     """A thin prism over a closed polygon (fan triangulation from the centroid; star-shaped curves)."""
     import meshcat.geometry as g
@@ -81,8 +98,9 @@ def _tf(centre_mm, angle, z_mm: float = 0.0) -> np.ndarray:
     return T
 
 
-def build_scene(train: Train, arm: ArmParameters, *, frames: int = 120, fps: int = 30):
-    """The meshcat ``Visualizer`` (on a :class:`StaticWindow`) with the train and its animation."""
+def build_scene(train: Train, arm: ArmParameters, *, frames: int = 120, fps: int = 30, cut=None):
+    """The meshcat ``Visualizer`` (on a :class:`StaticWindow`) with the train and its animation;
+    ``cut``: gears 1-4 with teeth (:func:`synthesis.trains.export.cut_train`), drawn instead of the pitch curves."""
     import warnings
 
     with warnings.catch_warnings():        # meshcat imports its ZeroMQ server module (pyzmq deprecation)
@@ -94,9 +112,14 @@ def build_scene(train: Train, arm: ArmParameters, *, frames: int = 120, fps: int
     vis = meshcat.Visualizer(window=StaticWindow())
     base = (0, 1, 2, 3, 1, 2, 3)
     layer = {"sun": 0.0, "I": 0.0, "II": 6.0, "planet_I": 0.0, "III": 0.0, "IV": 6.0, "planet_II": 0.0}
+    solids = [_solid(c.outline, 4.0, 0.0) for c in cut] if cut is not None else None
     for name, b in zip(GEAR_NAMES, base):
-        vis["train"][name].set_object(_plate(train.gears[b].points(512), 4.0, layer[name]),
-                                      g.MeshLambertMaterial(color=COLOURS[name], opacity=0.85, transparent=True))
+        if solids is not None:
+            geom = _solid(cut[b].outline, 4.0, layer[name]) if layer[name] else solids[b]
+        else:
+            geom = _plate(train.gears[b].points(512), 4.0, layer[name])
+        vis["train"][name].set_object(geom, g.MeshLambertMaterial(color=COLOURS[name], opacity=0.85,
+                                                                  transparent=True))
     reach = float(train.centre_offsets[3])
     vis["train"]["carrier"].set_object(g.Box([2 * reach * MM, 6 * MM, 2 * MM]),
                                        g.MeshLambertMaterial(color=0x7F8C8D, opacity=0.5, transparent=True))
@@ -107,7 +130,14 @@ def build_scene(train: Train, arm: ArmParameters, *, frames: int = 120, fps: int
     for k, a in ((1, mo.arm1), (2, mo.arm2)):
         pts = np.column_stack([a.J * MM, np.full(len(a.J), 12 * MM)]).T.astype(np.float32)
         vis["trajectory"][f"J{k}"].set_object(g.Line(g.PointsGeometry(pts),
-                                                     g.LineBasicMaterial(color=0x000000 if k == 1 else 0x555555)))
+                                                     g.LineBasicMaterial(color=TRAJECTORY if k == 1 else 0x555555)))
+        if k == 1:      # a thin tube as well: WebGL draws lines one pixel wide
+            from ..viz.scene import tube_mesh
+
+            verts, faces = tube_mesh(np.column_stack([a.J * MM, np.full(len(a.J), 12 * MM)])[::4], 2.0 * MM,
+                                     closed=True)
+            vis["trajectory"]["J1_tube"].set_object(g.TriangularMeshGeometry(verts, faces),
+                                                    g.MeshBasicMaterial(color=TRAJECTORY))
     anim = Animation(default_framerate=fps)
     psi = np.linspace(0.0, 2 * math.pi, frames + 1)
     rel_mo = train_motion(train, arm, psi)
@@ -125,9 +155,9 @@ def build_scene(train: Train, arm: ArmParameters, *, frames: int = 120, fps: int
     return vis
 
 
-def write_scene_html(path, train: Train, arm: ArmParameters, *, frames: int = 120) -> Path:
+def write_scene_html(path, train: Train, arm: ArmParameters, *, frames: int = 120, cut=None) -> Path:
     """The static meshcat page of the animated train, written atomically."""
-    vis = build_scene(train, arm, frames=frames)
+    vis = build_scene(train, arm, frames=frames, cut=cut)
     return write_text_atomic(path, vis.static_html())
 
 
