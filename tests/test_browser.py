@@ -89,3 +89,24 @@ def test_report_shows_its_figures(tmp_path_factory, tmp_path):
     shutil.copy(out / "report.html", alone / "report.html")
     bare = screenshot(alone / "report.html", tmp_path / "bare.png", size=(1280, 2400))
     assert magenta(bare).sum() < 0.02 * shown
+
+
+def test_seed000_report_and_scene_render(tmp_path_factory, tmp_path):
+    """The differential_bezier design (issue 16): its report shows its figures (arm I's trajectory is
+    magenta, as seed 002's), and its meshcat scene renders the turning train with the trajectory."""
+    from test_trains_bundled import bundled_run
+
+    _, out = bundled_run(tmp_path_factory)
+    px = screenshot(out / "report.html", tmp_path / "report.png", size=(1280, 2400))
+    shown = magenta(px).sum()
+    assert shown > 500, "no trajectory figure on the seed-000 report"
+    alone = tmp_path / "alone"
+    alone.mkdir()
+    shutil.copy(out / "report.html", alone / "report.html")
+    assert magenta(screenshot(alone / "report.html", tmp_path / "bare.png", size=(1280, 2400))).sum() < 0.02 * shown
+    scene = screenshot(out / "scene.html", tmp_path / "scene.png")
+    colours = len(np.unique(scene.reshape(-1, 3), axis=0))
+    assert colours > 200 and scene.std() > 20, "blank page: WebGL did not render"
+    assert magenta(scene).sum() > 300, "the trajectory's colour is missing from the scene"
+    sun = (scene[..., 0] > 150) & (scene[..., 1] < 90) & (scene[..., 2] < 90)     # the sun's red (#c0392b)
+    assert sun.sum() > 200, "the gears are missing from the scene"

@@ -9,7 +9,7 @@ import pytest
 
 from synthesis.errors import DesignError
 from synthesis.trains.bezier import TABLE1_R_MM, TABLE1_THETA_DEG
-from synthesis.trains.design import example_design, read_design, run_design, table1_design
+from synthesis.trains.design import paper_design, read_design, run_design, table1_design
 from synthesis.trains.optimise import OptimiseSettings, _fast_score, optimise
 
 GOOD = """
@@ -28,6 +28,7 @@ phiH0_deg = 35
 teeth = true
 scene = false
 figures = false
+mesh_angles = 90
 """
 
 
@@ -46,6 +47,10 @@ figures = false
     ('kind = "differential_bezier"\n[train]\nchain = "zigzag"\n', "chain must be 'geometric' or 'as_printed'"),
     ('kind = "differential_bezier"\n[optimise]\npopsize = 0\n', "popsize must be a whole number"),
     ('kind = "differential_bezier"\nname = \n', "not valid TOML"),
+    ('kind = "differential_bezier"\n[gears]\nprofile_shift = 1.5\n', "profile_shift must be in (-1, 1), got 1.5"),
+    ('kind = "differential_bezier"\n[gears]\nbacklash = 0.1\n', "[gears] has no key 'backlash'"),
+    ('kind = "differential_bezier"\n[export]\nmesh_angles = 5\n', "mesh_angles must be a whole number in [36, 7200]"),
+    ('kind = "differential_bezier"\n[optimise]\nmethod = "anneal"\n', "method must be one of staged, de"),
 ])
 def test_bad_design_files_give_one_line_errors(tmp_path, text, words):
     f = tmp_path / "bad.toml"
@@ -68,8 +73,8 @@ def test_missing_file_and_non_star_shaped_curve(tmp_path):
     assert not (tmp_path / "out" / "result.json").exists()
 
 
-def test_bundled_example_is_table1():
-    d = example_design()
+def test_paper_design_is_table1():
+    d = paper_design()
     assert d.curve["r_mm"] == list(TABLE1_R_MM) and d.curve["theta_deg"] == list(TABLE1_THETA_DEG)
     assert d.arm.S == 150 and d.arm.H1 == 40
     assert math.degrees(d.arm.delta0) == pytest.approx(-35) and math.degrees(d.arm.phi_H0) == pytest.approx(35)
@@ -85,23 +90,30 @@ def test_run_design_writes_gear_files_atomically(tmp_path):
     res = run_design(f, out)
     data = json.loads((out / "result.json").read_text())
     assert data == json.loads(json.dumps(res.as_dict()))
-    assert data["kind"] == "differential_bezier" and len(data["targets"]) == 10
+    assert data["kind"] == "differential_bezier" and len(data["requirements"]) == 10
+    assert [r["name"] for r in data["requirements"]] == [t["name"] for t in data["targets"]]
     assert data["train"]["centre_distances_mm"] == pytest.approx([64.0] * 3, rel=1e-9)
-    for name in ("mesh_sun_I.csv", "pitch_curves.csv", "train_assembled.dxf", "gear_sun.stl", "gear_planet_I.stl",
-                 "trajectory.csv", "targets.csv"):
+    for name in ("gear_sun_I_pitch.csv", "gear_sun_I_mesh.csv", "pitch_curves.csv", "train_assembled.dxf",
+                 "trajectory.csv", "targets.csv", "report.html"):
         assert (out / name).is_file(), name
     layers = {e.dxf.layer for e in ezdxf.readfile(out / "train_assembled.dxf").modelspace()}
     for g in ("sun", "I", "II", "planet_I", "III", "IV", "planet_II"):
         assert f"{g}_pitch" in layers and f"{g}_outline" in layers
+        assert (out / f"gear_{g}.stl").is_file() and (out / f"gear_{g}.dxf").is_file()
+        own = {e.dxf.layer for e in ezdxf.readfile(out / f"gear_{g}.dxf").modelspace()}
+        assert own == {f"{g}_pitch", f"{g}_outline"}
     assert [c["name"] for c in data["gears"]] == ["mesh_sun_I", "mesh_I_II", "mesh_II_planet_I"]
+    assert all("mesh_clearance_min_mm" in {c["name"] for c in g["checks"]} for g in data["gears"])
     assert not list(out.glob(".*.tmp"))
 
 
 def test_run_design_on_the_table1_example_reports_every_interpretation(tmp_path):
-    res = run_design(example_design(), tmp_path / "t1")
+    res = run_design(paper_design(), tmp_path / "t1")
     d = res.as_dict()
-    assert [r["quantity"] for r in d["reproduction"]] == ["xi1_deg", "xi2_deg", "xi2_minus_xi1_deg", "H2_mm"]
-    assert len(d["interpretations"]) == 24
+    assert [r["quantity"] for r in d["reproduction"]][:5] == ["xi1_deg", "xi2_deg", "xi2_minus_xi1_deg", "H2_mm",
+                                                              "module_mm"]
+    assert len(d["interpretations"]) == 28 and len(d["reproduction"]) == 7
+    assert not d["passed"] and not d["gears_passed"] and d["gear_train"]["teeth_cut"] is False
     refused = {r["closure"] for r in d["interpretations"] if not r["valid"]}
     assert refused == {"cyclic", "periodic_bspline", "mirrored"}
     html = (tmp_path / "t1" / "scene.html").read_text()
@@ -111,14 +123,14 @@ def test_run_design_on_the_table1_example_reports_every_interpretation(tmp_path)
 
 def test_optimiser_is_reproducible_with_a_seed():
     d = table1_design()
-    s = OptimiseSettings(maxiter=1, popsize=1, seed=3, progress=False, final_full=False)
+    s = OptimiseSettings(method="de", maxiter=1, popsize=1, seed=3, progress=False, final_full=False)
     a, b = optimise(d, s), optimise(d, s)
     assert a.design.curve == b.design.curve and a.design.arm == b.design.arm
     assert a.evaluations == b.evaluations >= 2 * 26 and a.generations == 1
     assert a.score == b.score and a.history == b.history
     # the starting design is in the first population, so the best is at least as good
-    assert a.history[-1] >= _fast_score(d.with_curve(closure="closed_c1"), s) - 1e-12
-    assert a.design.curve["closure"] == "closed_c1"
+    assert a.history[-1] >= _fast_score(d.with_curve(closure="closed_midpoint"), s) - 1e-12
+    assert a.design.curve["closure"] == "closed_midpoint"
 
 
 def test_cut_teeth_mesh_along_the_chain():

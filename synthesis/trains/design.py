@@ -685,7 +685,7 @@ def run_design(path_or_dict, out_dir, *, optimise: bool | None = None, progress:
     from ..viz.train_report import train_report_html
     from .export import cut_train, write_text_atomic, write_train_files
     from .figures import plot_gears, plot_meshing, plot_targets, plot_teeth, plot_trajectories, save_figure
-    from .gearing import simulate_train_meshes, train_gear_checks
+    from .gearing import cut_module, simulate_train_meshes, train_gear_checks
 
     t0 = time.perf_counter()
     design = read_design(path_or_dict)
@@ -706,13 +706,12 @@ def run_design(path_or_dict, out_dir, *, optimise: bool | None = None, progress:
     if not train.physically_consistent:
         notes.append("chain = as_printed: an intermediate gear meets both neighbours at one body point, "
                      "which a rigid gear cannot; the gear files show the geometric assembly")
-    m = report["module"]
-    teeth = int(m.note.split()[0])
-    checks = train_gear_checks(train, m.value, design.targets, design.gears)
+    teeth, module = cut_module(train, design.targets, design.gears)
+    checks = train_gear_checks(train, module, design.targets, design.gears)
     use_teeth = design.export.teeth and 3 <= teeth <= 400
     if design.export.teeth and not use_teeth:
         notes.append(f"no teeth cut: the pitch curves' sharpest point allows only {teeth} teeth "
-                     f"(module {m.value:.4g} mm); pitch curves exported only, no meshing simulated")
+                     f"(module {module:.4g} mm); pitch curves exported only, no meshing simulated")
     cut, meshes = None, []
     if use_teeth:
         cut = cut_train(train, teeth, pressure_angle_deg=design.targets.pressure_angle_deg,
@@ -764,7 +763,7 @@ def run_design(path_or_dict, out_dir, *, optimise: bool | None = None, progress:
                           reproduction=repro, interpretations=survey, optimisation=opt_result,
                           files=tuple(files + [str(out / "result.json"), str(out / "report.html")]),
                           notes=tuple(notes), elapsed_s=time.perf_counter() - t0, meshes=tuple(meshes),
-                          teeth=teeth if teeth < 10 ** 9 else None, module=m.value, teeth_cut=cut is not None,
+                          teeth=teeth if teeth < 10 ** 9 else None, module=module, teeth_cut=cut is not None,
                           figures=figures, source=source)
     doc = result.as_dict()
     write_text_atomic(out / "result.json", json.dumps(doc, indent=2) + "\n")

@@ -36,7 +36,8 @@ GEAR_LABELS = ("sun", "I", "II", "planet_I")
 class GearSettings:
     """Profile shift and the limits of the gear checks (the ``[gears]`` table of a design file).
 
-    ``profile_shift`` is the sun's coefficient x (|x| < 1; gears I and the planet get -x);
+    ``profile_shift`` is the sun's coefficient x (|x| < 1; gears I and the planet get -x); ``teeth``
+    the tooth count of every gear (0: :func:`~synthesis.trains.targets.tooth_count` chooses it);
     the rack's pressure angle, addendum and the shaper's tooth count are those of target 2
     (:class:`~synthesis.trains.targets.TargetSettings`).
     """
@@ -48,9 +49,14 @@ class GearSettings:
     tip_thickness_min: float = 0.25
     contact_ratio_min: float = 1.2
     backlash_mm: float = 0.1
+    teeth: int = 0
 
     def __post_init__(self):
+        if isinstance(self.teeth, bool) or not isinstance(self.teeth, int) or self.teeth < 0 or 0 < self.teeth < 3:
+            raise InputError(f"[gears] teeth must be a whole number >= 3, or 0 to choose it, got {self.teeth!r}")
         for f in fields(self):
+            if f.name == "teeth":
+                continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise InputError(f"[gears] {f.name} must be a number, got {v!r}")
@@ -70,7 +76,7 @@ class GearSettings:
         for k in data:
             if k not in names:
                 raise InputError(f"[gears] has no key {k!r}; known keys: {', '.join(sorted(names))}")
-        return cls(**{k: (float(v) if isinstance(v, int) and not isinstance(v, bool) else v)
+        return cls(**{k: (float(v) if isinstance(v, int) and not isinstance(v, bool) and k != "teeth" else v)
                       for k, v in data.items()})
 
     def as_dict(self) -> dict:
@@ -79,6 +85,18 @@ class GearSettings:
     @property
     def shifts(self) -> tuple[float, float, float, float]:
         return gear_shifts(self.profile_shift)
+
+
+def cut_module(train: Train, targets: TargetSettings = TargetSettings(), gears: GearSettings = GearSettings(),
+               geometry=None) -> tuple[int, float]:
+    """``(teeth, module)`` the gears are cut with: ``gears.teeth`` if given, else
+    :func:`~synthesis.trains.targets.tooth_count` (mm)."""
+    from .targets import tooth_count
+
+    if gears.teeth:
+        geo = geometry if geometry is not None else train_geometry(train.gears, fast=train.fast)
+        return gears.teeth, geo[0].arc_length / (math.pi * gears.teeth)
+    return tooth_count(train, targets, profile_shift=gears.profile_shift, geometry=geometry)
 
 
 def train_gear_checks(train: Train, module: float, targets: TargetSettings = TargetSettings(),
@@ -170,5 +188,5 @@ def simulate_train_meshes(train: Train, cut, *, n_angles: int = 720) -> list:
             for lab, tp in zip(MESH_LABELS, mesh_pairs(train, cut))]
 
 
-__all__ = ["GearSettings", "MESH_LABELS", "GEAR_LABELS", "train_gear_checks", "fast_gear_checks", "mesh_pairs",
+__all__ = ["GearSettings", "cut_module", "MESH_LABELS", "GEAR_LABELS", "train_gear_checks", "fast_gear_checks", "mesh_pairs",
            "simulate_train_meshes"]

@@ -72,10 +72,10 @@ class OptimiseSettings:
     method: str = "staged"
     closure: str = "closed_midpoint"
     # staged (CMA-ES)
-    harmonics: int = 3
-    feasibility_evaluations: int = 2400
+    harmonics: int = 2
+    feasibility_evaluations: int = 3000
     polish_evaluations: int = 600
-    patience: int = 15
+    patience: int = 10
     sigma0: float = 0.3
     population: int = 0
     smoothing: float = 1e-3
@@ -280,13 +280,26 @@ def merit(report: TargetReport, shortfall_weight: float = 0.2, checks=()) -> flo
 def fast_evaluation(design: Design, s: "OptimiseSettings"):
     """Targets and gear checks of ``design`` on the fast grid path: ``(report, checks)``."""
     from .bezier import train_geometry
-    from .gearing import fast_gear_checks
+    from .gearing import cut_module, fast_gear_checks
 
     train = design.train(fast=True, n=s.grid)
     geo = train_geometry(train.gears, fast=True, n=s.grid)
-    _, rep = train, design.evaluate_on(train, refine=False, n=s.samples, geometry=geo)
-    checks = fast_gear_checks(train, rep["module"].value, design.targets, design.gears, geo) if s.gear_checks else []
+    rep = design.evaluate_on(train, refine=False, n=s.samples, geometry=geo)
+    checks = []
+    if s.gear_checks:
+        checks = fast_gear_checks(train, cut_module(train, design.targets, design.gears, geo)[1], design.targets,
+                                  design.gears, geo) + [_module_check(train, design, geo)]
     return rep, checks
+
+
+def _module_check(train, design: Design, geometry):
+    """The cut module against ``module_min`` (the gear checks' ``module_mm``), as a check with a margin."""
+    from ..gears.checks import Check
+    from .gearing import cut_module
+
+    m = cut_module(train, design.targets, design.gears, geometry)[1]
+    lim = design.targets.module_min
+    return Check("module_mm", m, f">= {lim:g}", m >= lim, "", lim)
 
 
 def _fast_score(design: Design, s: OptimiseSettings) -> float:
@@ -397,7 +410,7 @@ def aligned_arm(train, S: float, H1: float, d_delta: float, d_phi: float, d_psi:
 def _phase1(design: Design, s: OptimiseSettings, tr: _Tracker, bar: "_Bar", rng: np.random.Generator):
     from .bezier import train_geometry
     from .cma import CMAES
-    from .gearing import fast_gear_checks
+    from .gearing import cut_module, fast_gear_checks
 
     start_curve = design.pitch_curve()
     curves = _SmoothCurves(design, s)
@@ -425,7 +438,10 @@ def _phase1(design: Design, s: OptimiseSettings, tr: _Tracker, bar: "_Bar", rng:
             d, train = decode(x)
             geo = train_geometry(train.gears, fast=True, n=s.grid)
             rep = d.evaluate_on(train, refine=False, n=s.samples, geometry=geo)
-            checks = fast_gear_checks(train, rep["module"].value, d.targets, d.gears, geo) if s.gear_checks else []
+            checks = []
+            if s.gear_checks:
+                checks = fast_gear_checks(train, cut_module(train, d.targets, d.gears, geo)[1], d.targets, d.gears,
+                                          geo) + [_module_check(train, d, geo)]
         except (SynthesisError, ValueError, FloatingPointError, ZeroDivisionError):
             return tr.score(None)
         return tr.score(d, rep, checks)
@@ -586,9 +602,12 @@ def optimise(design: Design, settings: OptimiseSettings = OptimiseSettings()) ->
         from .gearing import train_gear_checks
 
         if s.final_full:
+            from .gearing import cut_module
+
             try:
                 train, rep = d.evaluate()
-                return rep, tuple(train_gear_checks(train, rep["module"].value, d.targets, d.gears))
+                m = cut_module(train, d.targets, d.gears)[1]
+                return rep, tuple(train_gear_checks(train, m, d.targets, d.gears))
             except GearError:
                 pass
         rep, checks = fast_evaluation(d, s)

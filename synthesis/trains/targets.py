@@ -314,6 +314,39 @@ def module_target(train: Train, settings: TargetSettings, n: int | None = None, 
     return Target("module", "m_min", float(m), settings.module_min, None, "mm", note)
 
 
+def tooth_count(train: Train, settings: TargetSettings, *, profile_shift: float = 0.0, geometry=None,
+                n: int | None = None) -> tuple[int, float]:
+    """The tooth count the gears are cut with, and its module ``L / (pi z)`` (mm).
+
+    Target 2 gives the largest module the pitch curves allow (the fewest teeth); cut with it, the
+    undercut check has no margin left but the rounding of z. Every module from ``module_min`` up to it
+    is cuttable, so the count chosen is the one whose module leaves the largest smallest normalised
+    margin to both ends: ``m / module_min - 1`` and, gear by gear, the undercut (``rho sin^2 alpha0 /
+    ((ha* - x) m) - 1``) and shaper (``2 |rho_concave| / (z_c m) - 1``) margins. When no count reaches
+    ``module_min``, target 2's (the largest module there is).
+    """
+    geo = geometry if geometry is not None else train_geometry(train.gears, fast=train.fast, n=n)
+    L = geo[0].arc_length
+    s2 = math.sin(math.radians(settings.pressure_angle_deg)) ** 2
+    limits = []                      # the largest module each limit allows
+    for g, x in zip(geo, gear_shifts(profile_shift)):
+        ha = settings.addendum - x
+        if ha > 0:
+            limits.append(g.min_convex_radius_of_curvature * s2 / ha)
+        if np.isfinite(g.min_concave_radius_of_curvature):
+            limits.append(2.0 * g.min_concave_radius_of_curvature / settings.shaper_teeth)
+    m_max = min(limits) if limits else math.inf
+    if not (0 < m_max < math.inf):
+        return 10 ** 9, L / (math.pi * 10 ** 9)
+    z_min = max(3, math.ceil(L / (math.pi * m_max) - 1e-9))
+    z_max = math.floor(L / (math.pi * settings.module_min) + 1e-9)
+    if z_max < z_min:
+        return z_min, L / (math.pi * z_min)
+    best = max(range(z_min, z_max + 1),
+               key=lambda z: (min(L / (math.pi * z) / settings.module_min - 1.0, m_max * math.pi * z / L - 1.0), -z))
+    return best, L / (math.pi * best)
+
+
 def picking_angle_target(J: np.ndarray, G: np.ndarray, settings: TargetSettings) -> Target:
     """(3) xi1 at the picking position."""
     lo, hi = settings.picking_range_deg
@@ -508,4 +541,4 @@ def evaluate_targets(train: Train, arm: ArmParameters, settings: TargetSettings 
 __all__ = ["TargetSettings", "Target", "TargetReport", "TARGET_NAMES", "evaluate_targets", "arm_angle",
            "arm_clearance_target", "module_target", "picking_angle_target", "pull_out_target", "roller_target",
            "pushing_angle_target", "angle_difference_target", "trajectory_height_target", "gearbox_target",
-           "seedling_line_target", "gear_shifts"]
+           "seedling_line_target", "gear_shifts", "tooth_count"]
