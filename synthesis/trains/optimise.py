@@ -404,7 +404,22 @@ def aligned_arm(train, S: float, H1: float, d_delta: float, d_phi: float, d_psi:
     speed = np.gradient(rel, psi)
     psi_c = float(psi[int(np.argmax(speed))]) + d_psi
     r4 = float(relative_angles(train, np.array([psi_c]))[3, 0])
-    return ArmParameters(float(S), float(H1), -r4 + d_delta, psi_c + tray_normal + d_phi)
+    return ArmParameters(float(S), float(H1), math.remainder(-r4 + d_delta, 2.0 * math.pi),
+                         math.remainder(psi_c + tray_normal + d_phi, 2.0 * math.pi))
+
+
+def _generation(es, x0: np.ndarray, scale: np.ndarray, lo: np.ndarray, hi: np.ndarray, value) -> float:
+    """One CMA-ES generation in the scaled coordinates ``x = x0 + u scale``: each candidate clipped to the box
+    and scored by ``value`` (to be maximised), less the squared scaled distance it was clipped by. Returns the
+    generation's best."""
+    U = es.ask()
+    vals = []
+    for u in U:
+        x = x0 + u * scale
+        xc = np.clip(x, lo, hi)
+        vals.append(-value(xc) + float(np.sum(((x - xc) / scale) ** 2)))
+    es.tell(U, vals)
+    return -min(vals)
 
 
 def _phase1(design: Design, s: OptimiseSettings, tr: _Tracker, bar: "_Bar", rng: np.random.Generator):
@@ -454,14 +469,7 @@ def _phase1(design: Design, s: OptimiseSettings, tr: _Tracker, bar: "_Bar", rng:
         es = CMAES(np.zeros(x0.size), s.sigma0, rng, pop)
         run_best, stall = -math.inf, 0
         while tr.evaluations < budget:
-            U = es.ask()
-            vals = []
-            for u in U:
-                x = x0 + u * half
-                xc = np.clip(x, lo, hi)
-                vals.append(-value(xc) + float(np.sum(((x - xc) / half) ** 2)))
-            es.tell(U, vals)
-            gen_best = -min(vals)
+            gen_best = _generation(es, x0, half, lo, hi, value)
             tr.history.append(tr.best)
             bar.update(f"phase 1 (smooth curves), best merit {tr.best:+.4f}", tr.evaluations)
             if gen_best > run_best + 1e-4:
@@ -506,20 +514,17 @@ def _phase2(design: Design, s: OptimiseSettings, tr: _Tracker, bar: "_Bar", rng:
         return replace(d, arm=ArmParameters(float(x[n]), float(x[n + 1]), float(x[n + 2]), float(x[n + 3])),
                        gears=replace(d.gears, profile_shift=float(x[-1])))
 
+    def value(x):
+        try:
+            d = decode(x)
+        except (SynthesisError, ValueError):
+            d = None
+        return tr.score(d)
+
     budget = tr.evaluations + s.polish_evaluations
     es = CMAES(np.zeros(x0.size), 1.0, rng, s.population or None)
     while tr.evaluations < budget:
-        U = es.ask()
-        vals = []
-        for u in U:
-            x = x0 + u * step
-            xc = np.clip(x, lo, hi)
-            try:
-                d = decode(xc)
-            except (SynthesisError, ValueError):
-                d = None
-            vals.append(-tr.score(d) + float(np.sum(((x - xc) / step) ** 2)))
-        es.tell(U, vals)
+        _generation(es, x0, step, lo, hi, value)
         tr.history.append(tr.best)
         bar.update(f"phase 2 (polish), best merit {tr.best:+.4f}", tr.evaluations)
     return {"phase": "free control points (CMA-ES)", "variables": int(x0.size), "restarts": 0,

@@ -35,11 +35,13 @@ class StaticWindow:
 
     def __init__(self):
         self.commands: list[tuple[str, str, bytes]] = []
+        self.data: list[dict] = []           # the same commands as meshcat's dicts (for tests and tools)
 
     def send(self, command):
         import umsgpack
 
         data = command.lower()
+        self.data.append(data)
         self.commands.append((data["type"], data.get("path", ""), umsgpack.packb(data)))
 
     def get_scene(self) -> str:
@@ -152,6 +154,20 @@ def build_scene(train: Train, arm: ArmParameters, *, frames: int = 120, fps: int
                 mid = a.centres[3][f] + 0.5 * arm.S * np.array([math.cos(a.beta[f]), math.sin(a.beta[f])])
                 frame["train"][f"arm_{k}"].set_transform(_tf(mid, float(a.beta[f]), 12.0))
     vis.set_animation(anim, play=True, repetitions=0)
+    # the train's plane upright, as the paper draws it: (x, y) -> meshcat's (x, z), +z towards the camera
+    import meshcat.transformations as tf
+
+    upright = tf.rotation_matrix(0.5 * math.pi, [1, 0, 0])
+    vis["train"].set_transform(upright)
+    vis["trajectory"].set_transform(upright)
+    vis["/Grid"].set_property("visible", False)       # meshcat's ground grid and axes would cut through it
+    vis["/Axes"].set_property("visible", False)
+    J = np.vstack([mo.arm1.J, mo.arm2.J]) * MM
+    extent = float(np.max(np.ptp(J, axis=0)))
+    dist = max(0.4, 1.2 * extent / math.tan(math.radians(75.0) / 2.0))
+    eye = dist * np.array([0.2, -0.95, 0.15]) / np.linalg.norm([0.2, -0.95, 0.15])
+    # meshcat's camera lives in the frame "/Cameras/default/rotated" (y up): (x, y, z)_zup -> (x, z, -y)
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [float(eye[0]), float(eye[2]), float(-eye[1])])
     return vis
 
 
