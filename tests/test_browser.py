@@ -78,17 +78,22 @@ def test_static_scene_renders_offline(seed002_result, seed002_poses, tmp_path):
     assert magenta(bare).sum() < 0.05 * magenta(px).sum()
 
 
-def test_report_shows_its_figures(tmp_path_factory, tmp_path):
-    _, out = fast_design_run(tmp_path_factory)
+def assert_report_shows_its_figures(out: Path, tmp_path: Path) -> None:
+    """The report's trajectory figure (magenta) is on the page, and it comes from the figure files: the
+    report alone, without them next to it, shows (almost) none of its colour."""
     px = screenshot(out / "report.html", tmp_path / "report.png", size=(1280, 2400))
     shown = magenta(px).sum()
     assert shown > 500, "no trajectory figure on the page"
-    # the report alone, without its figure files next to it: the figures (and their colour) are gone
     alone = tmp_path / "alone"
     alone.mkdir()
     shutil.copy(out / "report.html", alone / "report.html")
     bare = screenshot(alone / "report.html", tmp_path / "bare.png", size=(1280, 2400))
     assert magenta(bare).sum() < 0.02 * shown
+
+
+def test_report_shows_its_figures(tmp_path_factory, tmp_path):
+    _, out = fast_design_run(tmp_path_factory)
+    assert_report_shows_its_figures(out, tmp_path)
 
 
 def test_seed000_report_and_scene_render(tmp_path_factory, tmp_path):
@@ -97,13 +102,7 @@ def test_seed000_report_and_scene_render(tmp_path_factory, tmp_path):
     from test_trains_bundled import bundled_run
 
     _, out = bundled_run(tmp_path_factory)
-    px = screenshot(out / "report.html", tmp_path / "report.png", size=(1280, 2400))
-    shown = magenta(px).sum()
-    assert shown > 500, "no trajectory figure on the seed-000 report"
-    alone = tmp_path / "alone"
-    alone.mkdir()
-    shutil.copy(out / "report.html", alone / "report.html")
-    assert magenta(screenshot(alone / "report.html", tmp_path / "bare.png", size=(1280, 2400))).sum() < 0.02 * shown
+    assert_report_shows_its_figures(out, tmp_path)
     scene = screenshot(out / "scene.html", tmp_path / "scene.png")
     colours = len(np.unique(scene.reshape(-1, 3), axis=0))
     assert colours > 200 and scene.std() > 20, "blank page: WebGL did not render"

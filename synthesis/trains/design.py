@@ -28,9 +28,14 @@ A design file (TOML; every angle in degrees, every length in mm)::
     plant_spacing_mm = 200
 
     [targets]                         # optional overrides of TargetSettings
-    [export]                          # optional: teeth, thickness_mm, scene, frames
+    [gears]                           # optional: profile_shift (the sun's x), teeth (0: chosen), backlash_mm,
+                                      # dedendum, max_pressure_deviation_deg, hub_radius_mm,
+                                      # tip_thickness_min, contact_ratio_min (synthesis.trains.gearing)
+    [export]                          # optional: teeth, thickness_mm, scene, frames, figures, mesh_angles
     [optimise]                        # optional: run the optimiser (see synthesis.trains.optimise)
 
+Bundled: ``synthesis/data/seed000_bezier.toml`` (:func:`example_design`, a working design) and
+``synthesis/data/seed000_zhou2023_table1.toml`` (:func:`paper_design`, Table 1 as printed).
 :func:`run_design` is what ``synthesis design FILE`` calls for ``kind = "differential_bezier"``.
 Every mistake in a file raises :class:`~synthesis.errors.DesignError` with a one-line message.
 """
