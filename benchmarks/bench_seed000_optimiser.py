@@ -3,7 +3,7 @@
     python benchmarks/bench_seed000_optimiser.py [--seeds 0 1 2] [--method staged|de] [--jobs 1]
 
 From the paper's Table 1 (``synthesis/data/seed000_zhou2023_table1.toml``), the default budget
-(``OptimiseSettings()``: the staged CMA-ES method, at most 2400 + 600 evaluations), one run per
+(``OptimiseSettings()``: the staged CMA-ES method, at most 5000 + 600 evaluations), one run per
 seed. Per seed it prints the evaluations and seconds until the first candidate met all ten targets
 and every gear check on the fast path, the whole run's time, and the winner's smallest normalised
 margin (targets and gear checks) on the full path, with pass/fail. The machine is shared: times

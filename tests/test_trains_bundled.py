@@ -43,6 +43,7 @@ def bundled_run(tmp_path_factory):
                               capture_output=True, text=True, timeout=600)
         assert proc.returncode == 0, proc.stderr[-2000:]
         _RUNS["bundled"] = (json.loads((out / "result.json").read_text()), out)
+        _RUNS["stdout"] = proc.stdout
     return _RUNS["bundled"]
 
 
@@ -125,6 +126,13 @@ def test_bundled_design_meets_every_target_and_gear_check(bundled):
         assert (out / f"gear_{name}.stl").stat().st_size > 10_000 and (out / f"gear_{name}.dxf").is_file()
     for stage in ("sun_I", "I_II", "II_planet_I"):
         assert (out / f"gear_{stage}_mesh.csv").is_file() and (out / f"gear_{stage}_pitch.csv").is_file()
+
+
+def test_the_command_says_what_passed(bundled):
+    lines = _RUNS["stdout"].splitlines()
+    assert lines[1].startswith("targets: 10/10 met") and "gear checks: 57/57 pass" in lines[1]
+    assert lines[2] == "teeth: 28 per gear, module 3.1666 mm; meshing over a carrier turn: no interference"
+    assert "passed: true" in lines
 
 
 def test_one_reader_handles_both_kinds(bundled, tmp_path_factory):

@@ -194,7 +194,8 @@ def summary_lines(result, out_dir=None) -> list[str]:
     if not isinstance(result, DesignResult):  # another kind's result (synthesis.trains)
         files = getattr(result, "files", ())
         where = f" to {out_dir}/" if out_dir is not None else ""
-        lines = [f"wrote {len(files)} files{where}:"] + [f"  {Path(f).name}" for f in files]
+        head = list(result.summary_lines()) if hasattr(result, "summary_lines") else []
+        lines = head + [f"wrote {len(files)} files{where}:"] + [f"  {Path(f).name}" for f in files]
         if out_dir is not None and (Path(out_dir) / "report.html").is_file():
             lines.append(f"report: {Path(out_dir) / 'report.html'}")
         return lines

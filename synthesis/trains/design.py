@@ -447,7 +447,8 @@ def reproduction_rows(report: TargetReport, survey=None) -> list[dict]:
                          "tolerance": REPRODUCTION_TOL_DEG, "reproduced": False if n_rep == 0 else None,
                          "note": f"{near['closure']}, {near['angle_sense']}, chain {near['chain']}, {how}; "
                                  f"{n_rep} of {len(valid)} computable readings reproduce Table 2 "
-                                 f"({len(survey) - len(valid)} refused: not a pitch curve)"})
+                                 f"({len(survey) - len(valid)} refused: not a pitch curve); readings on the "
+                                 "fast grid path (docs/seed000_reproduction.md has the full path's)"})
             best = max(valid, key=lambda r: r["module_mm"])
             shift = max(valid, key=lambda r: r["module_best_shift_mm"])
             rows.append({"quantity": "largest module any reading of Table 1 allows (mm)", "paper": ">= 2.5",
@@ -590,6 +591,27 @@ class DesignResult:
     @property
     def passed(self) -> bool:
         return self.requirements_passed and self.gears_passed
+
+    def summary_lines(self) -> list[str]:
+        """The lines ``synthesis design`` prints before the file list."""
+        ng = sum(len(g.checks) for g in self.gear_checks)
+        okg = sum(1 for g in self.gear_checks for c in g.checks if c.passed)
+        lines = [f"design: {self.design.name} (differential_bezier, seed 000)",
+                 f"targets: {sum(t.passed for t in self.report.targets)}/10 met (smallest normalised margin "
+                 f"{self.report.min_margin:+.3f}); gear checks: {okg}/{ng} pass"]
+        if self.teeth_cut:
+            bad = [m.name for m in self.meshes if m.interferes]
+            lines.append(f"teeth: {self.teeth} per gear, module {self.module:.4f} mm; meshing over a carrier turn: "
+                         + (f"interference in {', '.join(bad)}" if bad else "no interference"))
+        else:
+            lines.append(f"no teeth cut (module {self.module:.4g} mm)")
+        if self.reproduction:
+            yes = sum(1 for x in self.reproduction if x["reproduced"] is True)
+            no = sum(1 for x in self.reproduction if x["reproduced"] is False)
+            lines.append(f"reproduction of seed 000: {yes} reproduced, {no} not reproduced, "
+                         f"{len(self.reproduction) - yes - no} with nothing to compare")
+        lines.append(f"passed: {str(self.passed).lower()}")
+        return lines
 
     def requirement_rows(self) -> list[dict]:
         """The ten targets as ``requirements`` rows of DESIGN.md's contract (the keys of a ``spatial_2r``

@@ -73,7 +73,7 @@ class OptimiseSettings:
     closure: str = "closed_midpoint"
     # staged (CMA-ES)
     harmonics: int = 2
-    feasibility_evaluations: int = 3000
+    feasibility_evaluations: int = 5000
     polish_evaluations: int = 600
     patience: int = 10
     sigma0: float = 0.3
@@ -570,7 +570,8 @@ def optimise(design: Design, settings: OptimiseSettings = OptimiseSettings()) ->
     """Search for the design with the largest smallest margin (module docstring); reproducible with ``settings.seed``.
 
     ``method="staged"`` (default): at most ``feasibility_evaluations + polish_evaluations``
-    evaluations of about 10-20 ms each here (3000 by default: well under two minutes).
+    evaluations of 6-20 ms each here (5600 at most by default; a run that meets everything early stops
+    phase 1 early).
     ``method="de"``: ``stages * (maxiter + 1) * popsize * (2 n + 4)`` evaluations.
     """
     s = settings
