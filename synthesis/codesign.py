@@ -749,7 +749,7 @@ def layout_depth(problem: CodesignProblem, point: CodesignPoint, gear_design) ->
 
 def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criteria(), gear_options=None,
              options: CodesignOptions = CodesignOptions(), *, plane_n=None, build=None, progress=None,
-             warm_start: CodesignPoint | None = None, fixed=None) -> CodesignResult:
+             warm_start: CodesignPoint | None = None) -> CodesignResult:
     """Co-design the motion curve and the gear train (module docstring).
 
     ``mechanisms`` a list of ``(index, Mechanism)`` to try (index: its number, 0-based, in the synthesis
@@ -758,8 +758,8 @@ def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criter
     ``plane_n`` the start plane-N distance of each mechanism (None: the tip plane); ``build(index,
     point) -> GearTrainDesign`` the real gear build used to correct the layout depth (None: the
     depth stays 25 mm); ``progress`` a callable ``(done, total, text)``; ``warm_start`` a point to
-    start from first (its mechanism is then the only one tried); ``fixed`` is accepted for symmetry with the
-    design stages and not used (each problem finds the requirements its start curve cannot change).
+    start from first (its mechanism is then the only one tried). Each problem finds for itself which
+    requirements its start curve cannot change (:func:`synthesis.motion.fixed_requirements`).
     """
     from .gears.build import GearTrainOptions
 

@@ -315,7 +315,6 @@ def codesign_stage(spec: DesignSpec, res, own: MotionStage, progress: Progress |
         else:
             motions.append(motion_stage(spec, res, j, refuse=False, progress=progress))
     base = spec.gear_options(own.plane_n)
-    fixed_sets = {ms.index: ms.fixed for ms in motions}
 
     def build_for(idx, point):
         return build.gear_train_for(res.mechanisms[idx], point.curve(), point.gear_options(base))
@@ -332,7 +331,7 @@ def codesign_stage(spec: DesignSpec, res, own: MotionStage, progress: Progress |
 
     result = codesign([(ms.index, res.mechanisms[ms.index].mechanism) for ms in motions], [ms.curve for ms in motions],
                       motions[0].scene, motions[0].criteria, base, opts, plane_n=[ms.plane_n for ms in motions],
-                      build=build_for, progress=tick, warm_start=warm, fixed=fixed_sets)
+                      build=build_for, progress=tick, warm_start=warm)
     if bar is not None:
         bar.close()
     pareto = ()
