@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import DesignError, InputError, SynthesisError, add_note
+from .pool import process_pool  # the command line's pool: spawned, deaf to signals, no orphans
 
 OFFSETS = ("dx", "dy", "dz", "rx", "ry", "rz")
 CONSTRAINTS = ("L1", "L2", "La", "Lb", "alpha_deg", "install_height")
@@ -558,38 +559,6 @@ def run_sweep(spec: SweepSpec, out_dir, *, executor=None, progress: bool = True,
                 pass
         raise
     return table, csv, parquet, ck
-
-
-def process_pool(workers: int):
-    """A ``ProcessPoolExecutor`` for the command line: workers started afresh (``spawn``: no
-    inherited locks or files), deaf to the terminal's signals (the command handles them and
-    cancels what has not started), and gone within a second when the command's process dies
-    (a SIGKILL leaves no orphan)."""
-    import multiprocessing as mp
-    import os
-    from concurrent.futures import ProcessPoolExecutor
-
-    return ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_worker_start,
-                               initargs=(os.getpid(),))
-
-
-def _worker_start(parent: int) -> None:
-    import signal
-    import threading
-
-    from .atomic import SIGNALS
-
-    for s in SIGNALS:
-        signal.signal(s, signal.SIG_IGN)
-    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True, name="exit-with-parent").start()
-
-
-def _exit_with_parent(parent: int) -> None:  # pragma: no cover - runs in a worker
-    import os
-
-    while os.getppid() == parent:
-        time.sleep(0.5)
-    os._exit(1)
 
 
 class _NoBar:
