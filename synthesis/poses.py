@@ -9,6 +9,12 @@ is kept on the pose, so that a user sees how far the input was moved.
 The displacement from pose 1 to pose j is ``T_1j = T_j T_1^-1`` (eq. (1) of seed 002,
 whose extracted text misprints it as ``T_1 T_1^-1``).
 
+For the approximate synthesis from more than three poses (issue 15,
+:mod:`synthesis.spatial2r.approximate`) a pose also carries a ``weight`` (of its squared
+error in the fit), an ``orientation_weight`` (0: only the position counts) and an optional
+tolerance box (:class:`PoseTolerance`: offsets ``dx dy dz`` in mm and ``rx ry rz`` in degrees,
+the keys and the convention of the sweep file, :mod:`synthesis.sweep`).
+
 >>> import numpy as np
 >>> p = Pose.from_position_rotation([1.0, 2.0, 3.0], np.eye(3), name="home")
 >>> p.position.tolist()
@@ -21,7 +27,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
@@ -87,11 +93,19 @@ class Pose:
     matrix: np.ndarray = field(repr=False)
     name: str = ""
     deviation: float = 0.0
+    weight: float = 1.0
+    orientation_weight: float = 1.0
+    tolerance: "PoseTolerance | None" = None
 
     def __post_init__(self) -> None:
         m = np.array(self.matrix, dtype=float)
         m.setflags(write=False)
         object.__setattr__(self, "matrix", m)
+        label = f"pose {self.name!r}" if self.name else "pose"
+        for key in ("weight", "orientation_weight"):
+            object.__setattr__(self, key, _check_weight(getattr(self, key), f"{label}: {key}"))
+        if self.tolerance is not None and not isinstance(self.tolerance, PoseTolerance):
+            object.__setattr__(self, "tolerance", PoseTolerance.from_mapping(self.tolerance, where=label))
 
     # -- construction -------------------------------------------------------------
     @classmethod
@@ -197,10 +211,146 @@ class Pose:
         return inv
 
     def scaled(self, factor: float) -> "Pose":
-        """The same pose with its position multiplied by ``factor`` (unit change)."""
+        """The same pose with its position (and the ``dx dy dz`` of its tolerance box)
+        multiplied by ``factor`` (unit change)."""
         m = np.array(self.matrix)
         m[:3, 3] *= factor
-        return Pose(matrix=m, name=self.name, deviation=self.deviation)
+        tol = None if self.tolerance is None else self.tolerance.scaled(factor)
+        return replace(self, matrix=m, tolerance=tol)
+
+    def with_fit(self, *, weight: float | None = None, orientation_weight: float | None = None,
+                 tolerance: "PoseTolerance | dict | None" = None) -> "Pose":
+        """The same pose with another weight, orientation weight or tolerance box (the
+        approximate synthesis reads them; ``tolerance`` may be a mapping as in a poses file)."""
+        changes: dict = {}
+        if weight is not None:
+            changes["weight"] = weight
+        if orientation_weight is not None:
+            changes["orientation_weight"] = orientation_weight
+        if tolerance is not None:
+            changes["tolerance"] = tolerance
+        return replace(self, **changes)
+
+
+# -- weights and tolerance boxes (issue 15) ------------------------------------------
+#: The offsets of a tolerance box, as in the sweep file (:data:`synthesis.sweep.OFFSETS`):
+#: ``dx dy dz`` in mm along the machine axes, ``rx ry rz`` in degrees about the machine
+#: axes, applied after the nominal rotation (R = Rz Ry Rx R0).
+TOLERANCE_KEYS = ("dx", "dy", "dz", "rx", "ry", "rz")
+
+#: An offset left out of a box is held at zero, as in the sweep; it counts as met within
+#: this much (mm for dx dy dz, degrees for rx ry rz), the level of rounding.
+ZERO_WIDTH_TOL = 1e-6
+
+
+def _check_weight(value: Any, tag: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise PoseError(f"{tag} = {value!r} is not a number; give a weight >= 0 (1 is the default, 0 leaves it out)")
+    w = float(value)
+    if not (math.isfinite(w) and w >= 0.0):
+        raise PoseError(f"{tag} = {value!r} must be a finite number >= 0 (1 is the default, 0 leaves it out of the fit)")
+    return w
+
+
+def pose_offsets(reached: Any, nominal: Any) -> np.ndarray:
+    """The offsets ``(dx, dy, dz, rx, ry, rz)`` (mm, degrees) that move ``nominal`` onto
+    ``reached`` (4x4 each) in the sweep's convention: ``p = p0 + (dx, dy, dz)`` and
+    ``R = Rz(rz) Ry(ry) Rx(rx) R0`` about the machine axes (Z-Y-X angles of ``R R0^T``,
+    ry in [-90, 90] deg).
+
+    >>> T = np.eye(4); T[:3, 3] = [1.0, 0.0, -2.0]
+    >>> (np.round(pose_offsets(T, np.eye(4)), 9) + 0.0).tolist()   # (+ 0.0: no -0.0)
+    [1.0, 0.0, -2.0, 0.0, 0.0, 0.0]
+    """
+    a = np.asarray(getattr(reached, "matrix", reached), dtype=float)
+    b = np.asarray(getattr(nominal, "matrix", nominal), dtype=float)
+    D = a[:3, :3] @ b[:3, :3].T
+    rz = math.atan2(D[1, 0], D[0, 0])
+    ry = math.atan2(-D[2, 0], math.hypot(D[0, 0], D[1, 0]))
+    rx = math.atan2(D[2, 1], D[2, 2])
+    return np.concatenate([a[:3, 3] - b[:3, 3], np.degrees([rx, ry, rz])])
+
+
+@dataclass(frozen=True)
+class PoseTolerance:
+    """A tolerance box around a pose: an interval ``(low, high)`` for each offset of
+    :data:`TOLERANCE_KEYS` it lists (``dx dy dz`` mm, ``rx ry rz`` deg; the sweep file's keys
+    and convention, :func:`pose_offsets`). An offset it does not list is held at zero, as
+    in the sweep (met within :data:`ZERO_WIDTH_TOL`).
+
+    The normalised margin of an offset v in [lo, hi] is the sweep's: ``(h - |v - c|) / h``
+    with c the centre and h the half-width: 1 at the centre, 0 on a bound, negative outside
+    (for a zero-width interval h is :data:`ZERO_WIDTH_TOL`).
+
+    >>> box = PoseTolerance.from_mapping({"dx": [-3, 3], "rz": 4})
+    >>> box.as_dict()
+    {'dx': [-3.0, 3.0], 'rz': [-4.0, 4.0]}
+    >>> np.round(box.margins([1.5, 0, 0, 0, 0, -5.0]), 6).tolist()
+    [0.5, 1.0, 1.0, 1.0, 1.0, -0.25]
+    """
+
+    bounds: tuple = (None,) * 6
+
+    def __post_init__(self) -> None:
+        b = tuple(None if v is None else (float(v[0]), float(v[1])) for v in self.bounds)
+        if len(b) != 6:
+            raise PoseError(f"a tolerance box has {len(TOLERANCE_KEYS)} offsets {TOLERANCE_KEYS}, got {len(b)}")
+        object.__setattr__(self, "bounds", b)
+
+    @classmethod
+    def from_mapping(cls, data: Any, *, where: str = "pose", length_scale: float = 1.0) -> "PoseTolerance":
+        """From a mapping ``{key: [low, high]}`` (or ``{key: h}`` for ``[-h, h]``) of a poses
+        file; ``dx dy dz`` are multiplied by ``length_scale`` (the file's unit in mm)."""
+        if isinstance(data, PoseTolerance):
+            return data
+        if not isinstance(data, dict):
+            raise PoseError(f"{where}: tolerance = {_fmt(data)} must be a table such as {{ dx = [-3, 3], rz = [-4, 4] }}")
+        bounds: list = [None] * 6
+        for key, iv in data.items():
+            if key not in TOLERANCE_KEYS:
+                raise PoseError(f"{where}: tolerance key {key!r} is not known; use {', '.join(TOLERANCE_KEYS)} "
+                                "(dx dy dz in mm, rx ry rz in degrees, as in the sweep file)")
+            tag = f"{where}: tolerance.{key} = {_fmt(iv)}"
+            if isinstance(iv, (int, float)) and not isinstance(iv, bool):
+                if not (math.isfinite(float(iv)) and float(iv) >= 0):
+                    raise PoseError(f"{tag}: a half-width must be a finite number >= 0; give h for [-h, h] or [low, high]")
+                lo, hi = -float(iv), float(iv)
+            elif (isinstance(iv, (list, tuple)) and len(iv) == 2
+                  and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in iv)):
+                lo, hi = float(iv[0]), float(iv[1])
+                if not (math.isfinite(lo) and math.isfinite(hi)):
+                    raise PoseError(f"{tag} must be finite numbers; give [low, high]")
+                if lo > hi:
+                    raise PoseError(f"{tag} has low > high; give [low, high] with low <= high, e.g. [{hi:g}, {lo:g}]")
+            else:
+                raise PoseError(f"{tag} must be [low, high] (two numbers) or a half-width h for [-h, h]")
+            scale = length_scale if key in ("dx", "dy", "dz") else 1.0
+            bounds[TOLERANCE_KEYS.index(key)] = (lo * scale, hi * scale)
+        return cls(bounds=tuple(bounds))
+
+    def as_dict(self) -> dict:
+        """The listed offsets, ``{key: [low, high]}`` (mm, deg)."""
+        return {k: [b[0], b[1]] for k, b in zip(TOLERANCE_KEYS, self.bounds) if b is not None}
+
+    def scaled(self, factor: float) -> "PoseTolerance":
+        """The box with ``dx dy dz`` multiplied by ``factor`` (a unit change)."""
+        return PoseTolerance(bounds=tuple(
+            None if b is None else ((b[0] * factor, b[1] * factor) if k < 3 else b) for k, b in enumerate(self.bounds)))
+
+    def margins(self, offsets: Any, *, orientation_free: bool = False) -> np.ndarray:
+        """The normalised margin of each offset (6,); NaN for ``rx ry rz`` left out of the box
+        when ``orientation_free`` (a pose whose orientation does not count)."""
+        v = np.asarray(offsets, dtype=float)
+        out = np.empty(6)
+        for k, b in enumerate(self.bounds):
+            if b is None and orientation_free and k >= 3:
+                out[k] = np.nan
+                continue
+            lo, hi = b if b is not None else (0.0, 0.0)
+            half = 0.5 * (hi - lo)
+            half = half if half > 0 else ZERO_WIDTH_TOL
+            out[k] = (half - abs(v[k] - 0.5 * (lo + hi))) / half
+        return out
 
 
 def as_pose(obj: Any, name: str = "") -> Pose:
@@ -241,11 +391,14 @@ def relative_displacements(poses: Sequence[Any]) -> list[np.ndarray]:
 # -- files ------------------------------------------------------------------------
 @dataclass(frozen=True)
 class PoseSet:
-    """Poses read from a file, with their names and the unit they were given in."""
+    """Poses read from a file, with their names and the unit they were given in;
+    ``rotation_length`` (mm, or None) is the file's length scale of orientation errors
+    for the approximate synthesis (a rotation φ counts as ``rotation_length * φ`` mm)."""
 
     poses: tuple[Pose, ...]
     units: str = "mm"
     source: str = ""
+    rotation_length: float | None = None
 
     @property
     def max_deviation(self) -> float:
@@ -301,10 +454,15 @@ def poses_from_mapping(data: dict, source: str = "") -> PoseSet:
     """Validate the poses-file structure (DESIGN.md): ``units`` and a list ``poses`` of
     tables with ``name`` and ``matrix`` (4x4, row-major) — or ``position`` and ``rotation``.
 
-    Positions are converted to mm (``units`` may be "mm", "cm" or "m").
+    Positions are converted to mm (``units`` may be "mm", "cm" or "m"). For the approximate
+    synthesis from more than three poses a pose may also have ``weight`` and
+    ``orientation_weight`` (numbers >= 0, default 1) and ``tolerance``, a table of offsets
+    ``dx dy dz`` (in ``units``) and ``rx ry rz`` (degrees), each ``[low, high]`` or a
+    half-width (:class:`PoseTolerance`); the top level may give ``rotation_length`` (in
+    ``units``), the length scale of orientation errors.
     """
     where = f"poses file {source!r}" if source else "poses"
-    known_top = {"units", "poses", "description", "title", "source"}
+    known_top = {"units", "poses", "description", "title", "source", "rotation_length"}
     unknown = sorted(set(data) - known_top)
     if unknown:
         raise PoseError(f"{where}: unknown key {unknown[0]!r} at the top level; allowed keys are {sorted(known_top)}")
@@ -312,6 +470,13 @@ def poses_from_mapping(data: dict, source: str = "") -> PoseSet:
     if not isinstance(units, str) or units not in _UNIT_SCALE:
         raise PoseError(f"{where}: units = {units!r} is not supported; use one of {sorted(_UNIT_SCALE)} (mm recommended)")
     scale = _UNIT_SCALE[units]
+    rotation_length = data.get("rotation_length")
+    if rotation_length is not None:
+        if (isinstance(rotation_length, bool) or not isinstance(rotation_length, (int, float))
+                or not math.isfinite(float(rotation_length)) or float(rotation_length) <= 0):
+            raise PoseError(f"{where}: rotation_length = {rotation_length!r} must be a length > 0 (in {units}); "
+                            "a rotation of phi rad then counts as rotation_length * phi")
+        rotation_length = float(rotation_length) * scale
     if "poses" not in data:
         raise PoseError(f"{where}: no 'poses' list; add [[poses]] tables with 'name' and 'matrix'")
     entries = data["poses"]
@@ -332,7 +497,7 @@ def poses_from_mapping(data: dict, source: str = "") -> PoseSet:
             raise PoseError(f"{tag}: duplicate pose name {name!r}; give each pose its own name")
         seen.add(name)
         tag = f"{where}, pose {name!r} (poses[{k}])"
-        allowed = {"name", "matrix", "position", "rotation", "note"}
+        allowed = {"name", "matrix", "position", "rotation", "note", "weight", "orientation_weight", "tolerance"}
         extra = sorted(set(entry) - allowed)
         if extra:
             raise PoseError(f"{tag}: unknown key {extra[0]!r}; allowed keys are {sorted(allowed)}")
@@ -354,12 +519,17 @@ def poses_from_mapping(data: dict, source: str = "") -> PoseSet:
                 poses.append(Pose.from_position_rotation(p, entry["rotation"], name=name))
             else:
                 raise PoseError(f"{tag}: missing 'matrix' (4x4, row-major); or give 'position' and 'rotation'")
+            fit = {key: entry[key] for key in ("weight", "orientation_weight") if key in entry}
+            if "tolerance" in entry:
+                fit["tolerance"] = PoseTolerance.from_mapping(entry["tolerance"], where=tag, length_scale=scale)
+            if fit:
+                poses[-1] = replace(poses[-1], **fit)
         except PoseError as exc:
             msg = str(exc)
             if not msg.startswith(where):
                 msg = f"{where}: {msg}"
             raise PoseError(msg) from None
-    return PoseSet(poses=tuple(poses), units=units, source=source)
+    return PoseSet(poses=tuple(poses), units=units, source=source, rotation_length=rotation_length)
 
 
 def _check_nested(value: Any, shape: tuple[int, ...], tag: str) -> None:
@@ -402,6 +572,10 @@ def read_poses(path: str | Path) -> PoseSet:
 __all__ = [
     "Pose",
     "PoseSet",
+    "PoseTolerance",
+    "pose_offsets",
+    "TOLERANCE_KEYS",
+    "ZERO_WIDTH_TOL",
     "as_pose",
     "as_poses",
     "nearest_rotation",

@@ -257,7 +257,9 @@ def synthesize(
     options: SolveOptions = SolveOptions(),
     system=None,
 ) -> SynthesisResult:
-    """All real spatial 2R mechanisms that reach three key poses.
+    """All real spatial 2R mechanisms that reach three key poses; for more than three, the
+    dyads that fit them best (:func:`~synthesis.spatial2r.approximate.synthesize_approximate`,
+    which returns an :class:`~synthesis.spatial2r.approximate.ApproximateResult`).
 
     Parameters
     ----------
@@ -277,9 +279,14 @@ def synthesize(
     """
     t0 = time.perf_counter()
     ps = as_poses(poses)
+    if len(ps) > 3:  # more than three poses: the best fit, synthesis.spatial2r.approximate (issue 15)
+        from .approximate import synthesize_approximate
+
+        return synthesize_approximate(ps, seed=seed, method=method, length_scale=length_scale, options=options)
     if len(ps) != 3:
         raise PoseError(
-            f"a spatial 2R synthesis takes exactly 3 key poses, got {len(ps)}; give the poses of points 1, 4 and 8"
+            f"a spatial 2R synthesis takes at least 3 key poses, got {len(ps)}; give three (the exact solve, e.g. "
+            "points 1, 4 and 8) or more (the best fit)"
         )
     if method not in ("parameter", "multihomogeneous"):
         raise InputError(f"method = {method!r} is not known; use 'parameter' (default) or 'multihomogeneous'")
