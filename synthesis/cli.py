@@ -6,6 +6,8 @@ toolkit exits 1; output files are written atomically by the API.
 
     synthesis solve POSES [--json] [--seed N] [--method M]   all spatial 2R mechanisms (seed 002 §4.1)
         [--urdf PATH [--mechanism K] [--plane-n DIST]]   ... and the URDF of mechanism K
+        [--rotation-length MM] [--reference fixed|free] [--subsets K] [--starts K] [--approximate]
+                                                   more than three poses: the best fit (issue 15)
     synthesis equations                            print equations (4)-(9)
     synthesis rsm FILE.csv --response R --factors A B ...   response surface (seeds 001/003)
     synthesis design [FILE.toml] --out DIR         the whole pipeline from one design file
@@ -98,6 +100,53 @@ def _print_solution_table(result, source: str, out) -> None:
     print(f"{'certified':16s}" + "".join(f"{str(m.certified):>14s}" for m in ms), file=out)
 
 
+def _print_fit_table(result, source: str, out) -> None:
+    """A readable report of an approximate synthesis (n poses): the fit, then one column a local minimum."""
+    n = len(result.poses)
+    print(f"poses: {source} ({n} poses; rotations projected to SO(3), largest entry change "
+          f"{result.projection_deviation:.2g})", file=out)
+    ell = result.rotation_length
+    ref = ("fixed: pose 1 is joint zero, reached exactly" if result.reference == "fixed"
+           else "free: the paw's pose at joint zero fitted too")
+    print(f"fit: weighted pose error over {n} poses, rotation length {ell:.4g} mm (1 deg counts as "
+          f"{ell * math.pi / 180:.4g} mm), reference {ref}", file=out)
+    good = [t for t, r in zip(result.subsets, result.subset_results) if not isinstance(r, Exception)]
+    shown = ", ".join("[" + ",".join(str(i + 1) for i in t) + "]" for t in result.subsets[:6])
+    more = f", ... ({len(result.subsets)} in all)" if len(result.subsets) > 6 else ""
+    print(f"seeds: 3-pose subsets {shown}{more} solved exactly ({len(good)} solved, {result.real_solutions} real "
+          f"solutions) -> {result.seeds_found} distinct seeds, {result.starts} refined (Levenberg-Marquardt) -> "
+          f"{len(result.mechanisms)} distinct local minima", file=out)
+    print(f"time: {result.elapsed_s:.2f} s", file=out)
+    for note in result.notes:
+        print(f"note: {note}", file=out)
+    if not result.mechanisms:
+        print("no mechanism: no subset gave a real mechanism to start from", file=out)
+        return
+    ms = result.mechanisms
+    print("", file=out)
+    print(f"{'':16s}" + "".join(f"{'mechanism ' + str(k + 1):>16s}" for k in range(len(ms))), file=out)
+    for name, attr in (("F", "F"), ("B", "B"), ("W1", "W1"), ("P1", "P1")):
+        for k, axis in enumerate("xyz"):
+            label = f"{name if k == 0 else '':4s}{name[0].lower()}_{axis}"
+            print(f"{label:16s}" + "".join(f"{getattr(m, attr)[k]:16.4f}" for m in ms), file=out)
+    print(f"{'alpha (deg)':16s}" + "".join(f"{m.alpha_deg:16.4f}" for m in ms), file=out)
+    print(f"{'L1 (mm)':16s}" + "".join(f"{m.L1:16.4f}" for m in ms), file=out)
+    print(f"{'L2 (mm)':16s}" + "".join(f"{m.L2:16.4f}" for m in ms), file=out)
+    print(f"{'fit residual':16s}" + "".join(f"{m.fit_residual:13.4g} mm" for m in ms), file=out)
+    if any(m.within_tolerance is not None for m in ms):
+        print(f"{'in tolerance':16s}" + "".join(f"{'yes' if m.within_tolerance else 'no':>16s}" for m in ms), file=out)
+        names = [p.name or f"T{j + 1}" for j, p in enumerate(result.poses)]
+        for k, m in enumerate(ms):
+            print(f"  mechanism {k + 1}: {m.tolerance_verdict(names)}", file=out)
+    print("error per pose (mm, deg); th1, th2 (deg)", file=out)
+    for j, p in enumerate(result.poses):
+        name = p.name or f"T{j + 1}"
+        print(f"{'  ' + name:16s}" + "".join(
+            f"{m.per_pose_error[j, 0]:8.3f},{math.degrees(m.per_pose_error[j, 1]):7.3f}" for m in ms), file=out)
+        print(f"{'':16s}" + "".join(
+            f"{m.joint_angles_deg[j, 0]:8.2f},{m.joint_angles_deg[j, 1]:7.2f}" for m in ms), file=out)
+
+
 def _check_urdf_args(args) -> None:
     """Refuse bad --urdf/--mechanism/--plane-n arguments before the solve (nothing written)."""
     from .errors import MechanismError
@@ -147,7 +196,28 @@ def _cmd_solve(args) -> int:
     t0 = time.perf_counter()
     _check_urdf_args(args)
     ps = read_poses(args.poses)
-    result = synthesize(ps.poses, seed=args.seed, method=args.method)
+    approximate = args.approximate or len(ps) > 3
+    fit_args = {"--rotation-length": args.rotation_length, "--reference": args.reference, "--subsets": args.subsets,
+                "--starts": args.starts}
+    if not approximate:
+        given = [k for k, v in fit_args.items() if v is not None]
+        if given:
+            raise InputError(f"{given[0]} is an option of the best fit, which runs for more than three poses; "
+                             f"{args.poses} has {len(ps)}: add --approximate to fit them, or leave {given[0]} out")
+    if approximate:
+        from .spatial2r.approximate import synthesize_approximate
+
+        for opt in ("--subsets", "--starts"):
+            if fit_args[opt] is not None and fit_args[opt] < 1:
+                raise InputError(f"{opt} {fit_args[opt]}: give a whole number >= 1")
+        ell = args.rotation_length if args.rotation_length is not None else ps.rotation_length
+        if args.rotation_length is not None and not (math.isfinite(ell) and ell > 0):
+            raise InputError(f"--rotation-length {args.rotation_length}: give a length > 0 in mm")
+        result = synthesize_approximate(ps.poses, seed=args.seed, method=args.method, rotation_length=ell,
+                                        reference=args.reference or "fixed", max_subsets=args.subsets,
+                                        max_starts=args.starts)
+    else:
+        result = synthesize(ps.poses, seed=args.seed, method=args.method)
     urdf = None
     if args.urdf is not None:
         from .urdf import write_text_atomic
@@ -163,7 +233,7 @@ def _cmd_solve(args) -> int:
         json.dump(_finite(doc), sys.stdout, indent=2)
         sys.stdout.write("\n")
     else:
-        _print_solution_table(result, str(args.poses), sys.stdout)
+        (_print_fit_table if approximate else _print_solution_table)(result, str(args.poses), sys.stdout)
         if urdf is not None:
             how = "through the tip at pose 1 (default)" if urdf["plane_n_default"] else "as given"
             print(f"\nurdf: {urdf['path']} (mechanism {urdf['mechanism']}; plane N at {urdf['plane_n']:.4f} mm "
@@ -188,7 +258,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p.add_argument("--version", action="version", version=f"synthesis {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    s = sub.add_parser("solve", help="all spatial 2R mechanisms through three key poses (seed 002 §4.1)")
+    s = sub.add_parser("solve", help="all spatial 2R mechanisms through three key poses (seed 002 §4.1); "
+                                     "the best fit through more")
     s.add_argument("poses", metavar="POSES", help="poses file (.toml or .json; format in DESIGN.md)")
     s.add_argument("--json", action="store_true", help="print the result as JSON (the contract of DESIGN.md)")
     s.add_argument("--seed", type=int, default=0, help="seed of the homotopy (default 0)")
@@ -206,6 +277,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="plane N (seed 002 §4.1): signed distance in mm along F from B at which the axes are cut "
                         "into carrier La and arm Lb (default: the plane through the tip at pose 1, F . (Q1 - B); "
                         "the paper's example uses 493.4847)")
+    f = s.add_argument_group("the best fit through more than three poses (issue 15)")
+    f.add_argument("--rotation-length", metavar="MM", type=float, default=None, dest="rotation_length",
+                   help="length scale of orientation errors: a rotation of phi rad counts as MM * phi mm (default: "
+                        "the file's rotation_length, else the RMS distance of the tip positions from their centroid)")
+    f.add_argument("--reference", choices=("fixed", "free"), default=None,
+                   help="fixed: pose 1 is joint zero and reached exactly (default); free: the paw's pose at joint "
+                        "zero is fitted too, so that no pose is privileged")
+    f.add_argument("--subsets", metavar="K", type=int, default=None,
+                   help="3-pose subsets solved exactly for seeds (default 6, or all when there are fewer)")
+    f.add_argument("--starts", metavar="K", type=int, default=None,
+                   help="distinct seeds refined by Levenberg-Marquardt (default 12)")
+    f.add_argument("--approximate", action="store_true",
+                   help="fit even three poses (the exact mechanisms, residual zero to rounding, with the fit's report)")
     s.set_defaults(func=_cmd_solve)
     e = sub.add_parser("equations", help="print the constraint equations (4)-(9) of seed 002")
     e.set_defaults(func=_cmd_equations)

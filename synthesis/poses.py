@@ -557,6 +557,40 @@ def _check_nested(value: Any, shape: tuple[int, ...], tag: str) -> None:
                 raise PoseError(f"{tag}, entry [{i}][{j}] is {v!r}; every entry must be a finite number")
 
 
+def poses_toml(poses: Sequence[Pose], *, description: str = "", rotation_length: float | None = None,
+               notes: Sequence[str] | None = None) -> str:
+    """A poses file (TOML, mm) that :func:`read_poses` reads back to the same poses: names,
+    matrices (every digit), weights and tolerance boxes; ``notes`` one per pose (or None).
+
+    >>> text = poses_toml([Pose.from_matrix(np.eye(4), name="A").with_fit(weight=2.0)])
+    >>> ps = poses_from_mapping(__import__("tomllib").loads(text))
+    >>> ps[0].name, ps[0].weight
+    ('A', 2.0)
+    """
+    def num(v: float) -> str:
+        return repr(float(v))
+
+    lines = ['units = "mm"']
+    if description:
+        lines.append(f"description = {json.dumps(description)}")
+    if rotation_length is not None:
+        lines.append(f"rotation_length = {num(rotation_length)}")
+    for k, p in enumerate(poses):
+        lines += ["", "[[poses]]", f"name = {json.dumps(p.name or f'T{k + 1}')}"]
+        if notes is not None and notes[k]:
+            lines.append(f"note = {json.dumps(notes[k])}")
+        rows = ",\n".join("  [" + ", ".join(num(v) for v in row) + "]" for row in p.matrix)
+        lines.append(f"matrix = [\n{rows},\n]")
+        if p.weight != 1.0:
+            lines.append(f"weight = {num(p.weight)}")
+        if p.orientation_weight != 1.0:
+            lines.append(f"orientation_weight = {num(p.orientation_weight)}")
+        if p.tolerance is not None:
+            box = ", ".join(f"{key} = [{num(a)}, {num(b)}]" for key, (a, b) in p.tolerance.as_dict().items())
+            lines.append(f"tolerance = {{ {box} }}")
+    return "\n".join(lines) + "\n"
+
+
 def read_poses(path: str | Path) -> PoseSet:
     """Read a poses file (TOML or JSON, format of DESIGN.md) and validate every pose.
 
@@ -581,6 +615,7 @@ __all__ = [
     "nearest_rotation",
     "read_poses",
     "poses_from_mapping",
+    "poses_toml",
     "relative_displacement",
     "relative_displacements",
     "MAX_ROTATION_DEVIATION",

@@ -86,7 +86,7 @@ BAD_INPUTS = {
     "missing file": (lambda tmp: ["solve", tmp / "none.toml"], "does not exist"),
     "not toml": (lambda tmp: ["solve", _write(tmp, "x.toml", "units = ")], "invalid TOML"),
     "nan entry": (lambda tmp: ["solve", _write(tmp, "x.json", '{"poses": [{"name": "T1", "matrix": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,"a"]]}]}')], "'a', not a number"),
-    "two poses": (lambda tmp: ["solve", _write(tmp, "two.toml", TWO_POSES)], "exactly 3 key poses, got 2"),
+    "two poses": (lambda tmp: ["solve", _write(tmp, "two.toml", TWO_POSES)], "at least 3 key poses, got 2"),
     "unknown option": (lambda tmp: ["solve", SEED002_POSES, "--fast"], "unrecognized arguments: --fast"),
     "bad seed": (lambda tmp: ["solve", SEED002_POSES, "--seed", "x"], "invalid int value: 'x'"),
     "bad method": (lambda tmp: ["solve", SEED002_POSES, "--method", "fast"], "invalid choice: 'fast'"),

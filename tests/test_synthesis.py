@@ -153,7 +153,7 @@ def test_round_trip_finds_the_generating_mechanism(seed):
 
 
 def test_wrong_number_of_poses_is_a_pose_error(seed002_poses):
-    with pytest.raises(PoseError, match="exactly 3 key poses, got 2"):
+    with pytest.raises(PoseError, match="at least 3 key poses, got 2"):
         synthesize(seed002_poses.poses[:2])
 
 

@@ -75,6 +75,39 @@ def seed002_motion_report(result=None, *, mechanism: int = 0, criteria: Criteria
     return "\n".join(out)
 
 
+def seed002_points_file(*, mechanism: int = 0, options: TuningOptions = TuningOptions(root_distance=SEED002_PLANE_N)) -> str:
+    """The 13-point poses file of seed 002 (issue 15): the paw at every node of the tuned
+    curve of mechanism ``mechanism`` (0-based) of the bundled poses; whole poses at points 1, 4,
+    8 with the tolerance boxes of T1, T2, T3 in the bundled sweep file, positions elsewhere
+    (:func:`synthesis.motion.points.points_problem`)."""
+    import tomllib
+
+    from ..poses import poses_toml, read_poses
+    from ..spatial2r import synthesize
+    from .points import KEY_POINTS, points_problem
+
+    data = files("synthesis") / "data"
+    ps = read_poses(data / "wpst_poses.toml")
+    res = synthesize(ps.poses)
+    if not 0 <= mechanism < len(res.mechanisms):
+        raise InputError(f"mechanism {mechanism + 1} does not exist; the poses give {len(res.mechanisms)}")
+    sm = res.mechanisms[mechanism]
+    m = sm.mechanism
+    tuned = tune(m, linear_law_curve(sm.joint_angles), default_scene(m.T1), Criteria(), options)
+    boxes = tomllib.loads((data / "wpst_sweep.toml").read_text())["sweep"]["tolerance"]
+    tol = {k: boxes[p.name] for k, p in zip(KEY_POINTS, ps.poses) if p.name in boxes}
+    poses = points_problem(m, tuned.after.curve, key_tolerances=tol)
+    notes = [f"key pose {ps.poses[KEY_POINTS.index(k)].name} (tolerance box of the sweep file)" if k in KEY_POINTS
+             else ("the period end: point 1 again" if k == len(poses) else "position read off the tuned trajectory")
+             for k in range(1, len(poses) + 1)]
+    head = (f"# Seed 002 as a 13-point problem (issue 15), written by `python -m synthesis.motion --points`:\n"
+            f"# the paw at the 13 nodes of the tuned displacement curve of mechanism {mechanism + 1} of wpst_poses.toml\n"
+            f"# (tuning seed {options.seed}, {options.n_starts} starts, {options.samples} samples a turn, plane N at "
+            f"{options.root_distance} mm).\n# Whole poses at points 1, 4, 8 (T1, T2, T3, with the tolerance boxes of "
+            "wpst_sweep.toml), positions alone\n# (orientation_weight = 0) at the others.\n")
+    return head + poses_toml(poses, description="Seed 002 trajectory points 1-13 (tuned curve, mechanism 1)", notes=notes)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m synthesis.motion", description=__doc__.splitlines()[0])
     p.add_argument("--mechanism", type=int, default=1, help="mechanism number (1-based), default 1")
@@ -84,8 +117,18 @@ def main(argv=None) -> int:
     p.add_argument("--pushing-offset-deg", type=float, default=0.0,
                    help="subtracted from the paw yaw for alpha3 (0: the definition of alpha1; 15: Table 2's reading)")
     p.add_argument("--plane-n", type=float, default=SEED002_PLANE_N, help="plane-N distance of the arms' root (mm)")
+    p.add_argument("--points", metavar="FILE", default=None,
+                   help="write the 13-point poses file of the tuned curve (issue 15) to FILE instead of the report")
     a = p.parse_args(argv)
     try:
+        if a.points is not None:
+            from ..atomic import write_text
+
+            text = seed002_points_file(mechanism=a.mechanism - 1, options=TuningOptions(
+                seed=a.seed, n_starts=a.starts, samples=a.samples, root_distance=a.plane_n))
+            write_text(a.points, text)
+            print(f"wrote {a.points}")
+            return 0
         text = seed002_motion_report(
             mechanism=a.mechanism - 1, criteria=Criteria(pushing_offset_deg=a.pushing_offset_deg),
             options=TuningOptions(seed=a.seed, n_starts=a.starts, samples=a.samples, root_distance=a.plane_n))

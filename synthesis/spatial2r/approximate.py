@@ -59,7 +59,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import InputError, PoseError, SynthesisError
-from ..poses import Pose, as_poses, pose_offsets
+from ..poses import TOLERANCE_KEYS, Pose, as_poses, pose_offsets
 from .degenerate import rotation_angle
 from .mechanism import Mechanism, _perpendicular, _wrap
 from .synthesize import SynthesizedMechanism, SynthesisResult, _frame
@@ -337,6 +337,7 @@ class FittedMechanism(SynthesizedMechanism):
     converged: bool = False
     seeds: tuple = ()
     evaluations: int = 0
+    _tolerances: tuple = field(default=(), repr=False)
 
     @property
     def per_pose_error_deg(self) -> np.ndarray:
@@ -357,6 +358,24 @@ class FittedMechanism(SynthesizedMechanism):
         """Whether every pose with a box is reached within it (None when no pose has one)."""
         m = self.tolerance_margin
         return None if m is None else bool(m >= 0.0)
+
+    def tolerance_verdict(self, names: Sequence[str] | None = None) -> str:
+        """One line: within every box, or the pose and offset that misses its box the most."""
+        m = self.tolerance_margin
+        if m is None:
+            return "no tolerance boxes"
+        if m >= 0:
+            return f"within every box (smallest margin {m:+.3f})"
+        j = int(np.nanargmin(self.pose_margins))
+        k = int(np.nanargmin(self.margin_details[j]))
+        box = self.margin_details[j]
+        name = names[j] if names is not None else f"pose {j + 1}"
+        unit = "mm" if k < 3 else "deg"
+        return (f"outside: {name} {TOLERANCE_KEYS[k]} = {self.offsets[j][k]:+.4g} {unit}, margin {box[k]:+.4g}"
+                + (" (held at 0: not in its box)" if self._bounds_of(j, k) is None else ""))
+
+    def _bounds_of(self, j: int, k: int):
+        return self._tolerances[j].bounds[k] if self._tolerances and self._tolerances[j] is not None else None
 
     def as_dict(self) -> dict:
         """DESIGN.md's mechanism keys, and the fit: ``fit_residual``, ``per_pose_error``
@@ -775,6 +794,29 @@ def _refine(prob: _Problem, start: dict) -> dict:
             "condition": float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")}
 
 
+def pose_margins(reached, poses: Sequence[Pose]) -> tuple[np.ndarray, tuple, np.ndarray]:
+    """How the poses ``reached`` (n, 4, 4) lie in the tolerance boxes of ``poses``: the offsets
+    (n, 6) from each given pose to the one reached (dx dy dz mm, rx ry rz deg, the sweep's
+    convention, :func:`~synthesis.poses.pose_offsets`), the normalised margin of each offset
+    (a (6,) array per pose, None for a pose without a box; NaN for an orientation offset left
+    out of the box of a pose whose orientation does not count) and the smallest margin of
+    each pose (n,) (NaN without a box)."""
+    R = np.asarray(reached, dtype=float)
+    n = len(poses)
+    offsets = np.zeros((n, 6))
+    margins = np.full(n, np.nan)
+    details = []
+    for j, p in enumerate(poses):
+        offsets[j] = pose_offsets(R[j], p.matrix)
+        if p.tolerance is None:
+            details.append(None)
+            continue
+        mj = p.tolerance.margins(offsets[j], orientation_free=p.orientation_weight == 0)
+        margins[j] = float(np.nanmin(mj))
+        details.append(mj)
+    return offsets, tuple(details), margins
+
+
 def _report(prob: _Problem, m: dict, ps: Sequence[Pose], origin, L, ell) -> FittedMechanism:
     """The fitted minimum in mm, under the sign convention, checked by forward kinematics."""
     uF, cF, uW, cW, T1s, th = prob.unpack(m["x"], m["charts"])
@@ -796,20 +838,11 @@ def _report(prob: _Problem, m: dict, ps: Sequence[Pose], origin, L, ell) -> Fitt
     reached = mech.forward(angles[:, 0], angles[:, 1])
     err = np.zeros((n, 2))
     resid = np.zeros((n, 2))
-    offsets = np.zeros((n, 6))
-    margins = np.full(n, np.nan)
-    details = []
     for j, p in enumerate(ps):
         dp = float(np.linalg.norm(reached[j][:3, 3] - p.position))
         err[j] = [dp, rotation_angle(reached[j][:3, :3], p.rotation)]
         resid[j] = [dp, float(np.max(np.abs(reached[j][:3, :3] - p.rotation)))]
-        offsets[j] = pose_offsets(reached[j], p.matrix)
-        if p.tolerance is not None:
-            mj = p.tolerance.margins(offsets[j], orientation_free=p.orientation_weight == 0)
-            margins[j] = float(np.nanmin(mj))
-            details.append(mj)
-        else:
-            details.append(None)
+    offsets, details, margins = pose_margins(reached, ps)
     w = np.array([p.weight for p in ps])
     v = np.array([p.orientation_weight for p in ps])
     cost = float(np.sum(w * (err[:, 0] ** 2 + v * 2.0 * ell * ell * (1.0 - np.cos(err[:, 1])))))
@@ -818,13 +851,14 @@ def _report(prob: _Problem, m: dict, ps: Sequence[Pose], origin, L, ell) -> Fitt
         condition=m["condition"], paths=(), length_scale=L, per_pose_error=err,
         fit_residual=math.sqrt(cost / float(np.sum(w))) if np.sum(w) > 0 else float("nan"), cost=cost,
         offsets=offsets, pose_margins=margins, margin_details=tuple(details), converged=m["converged"],
-        seeds=tuple(sorted(m["seeds"])), evaluations=m["nfev"],
+        seeds=tuple(sorted(m["seeds"])), evaluations=m["nfev"], _tolerances=tuple(p.tolerance for p in ps),
     )
 
 
 __all__ = [
     "synthesize_approximate",
     "select_subsets",
+    "pose_margins",
     "ApproximateResult",
     "FittedMechanism",
     "LineChart",
