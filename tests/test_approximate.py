@@ -15,9 +15,9 @@ from conftest import SEED002_POSES
 from synthesis.cli import main
 from synthesis.errors import PoseError
 from synthesis.poses import Pose, PoseTolerance, pose_offsets, poses_from_mapping, poses_toml, read_poses
-from synthesis.spatial2r import random_mechanism, synthesize
+from synthesis.spatial2r import synthesize
 from synthesis.spatial2r.approximate import (ApproximateResult, LineChart, _Problem, _ToolChart, pose_margins,
-                                             select_subsets, synthesize_approximate)
+                                             random_problem, select_subsets, synthesize_approximate)
 from synthesis.spatial2r.degenerate import rotation_angle
 from synthesis.spatial2r.mechanism import Mechanism
 from synthesis.spatial2r.synthesize import same_dyad
@@ -26,28 +26,9 @@ POINTS_13 = files("synthesis") / "data" / "wpst_13_points.toml"
 SIGMA_MM, SIGMA_DEG = 0.5, 0.2
 
 
-def _rotvec(v) -> np.ndarray:
-    th = float(np.linalg.norm(v))
-    if th == 0.0:
-        return np.eye(3)
-    k = np.asarray(v) / th
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + math.sin(th) * K + (1 - math.cos(th)) * K @ K
-
-
 def random_case(seed: int, n: int, sigma_mm: float = 0.0, sigma_deg: float = 0.0):
-    """A random mechanism, n random configurations (pose 1 at joint zero), its poses and noisy copies
-    (each position coordinate N(0, sigma_mm), each rotation turned by a rotation vector N(0, sigma_deg)^3)."""
-    rng = np.random.default_rng([20261215, seed])
-    m = random_mechanism(rng)
-    th = np.vstack([[0.0, 0.0], rng.uniform(-np.pi, np.pi, (n - 1, 2))])
-    true = m.forward(th[:, 0], th[:, 1])
-    noisy = []
-    for T in true:
-        T = np.array(T)
-        T[:3, 3] += rng.normal(0.0, sigma_mm, 3)
-        T[:3, :3] = _rotvec(rng.normal(0.0, math.radians(sigma_deg), 3)) @ T[:3, :3]
-        noisy.append(T)
+    """A random mechanism, n random configurations (pose 1 at joint zero), its poses and noisy copies."""
+    m, _, true, noisy = random_problem(np.random.default_rng([20261215, seed]), n, sigma_mm, sigma_deg)
     return m, true, noisy
 
 

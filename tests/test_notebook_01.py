@@ -19,6 +19,7 @@ def test_notebook_executes_with_the_viewer_and_the_figures_inline():
     text = "".join(o.get("text", "") for o in outputs)
     assert "2 mechanisms, 8 real solutions" in text
     assert "no plane N gives Lb = 188.3 mm" in text
+    assert "13 points: the best fit is exact mechanism 1" in text and "rounded: alpha" in text  # issue 15
     assert "stage1_planar:" in text and "closure_rad" in text
     pngs = [o for o in outputs if "image/png" in o.get("data", {})]
     assert len(pngs) >= 4  # trajectory views, displacement curve, ratio split, pitch curves

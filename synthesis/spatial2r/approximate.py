@@ -59,7 +59,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import InputError, PoseError, SynthesisError
-from ..poses import TOLERANCE_KEYS, Pose, as_poses, pose_offsets
+from ..poses import TOLERANCE_KEYS, ZERO_WIDTH_TOL, Pose, as_poses, pose_offsets
 from .degenerate import rotation_angle
 from .mechanism import Mechanism, _perpendicular, _wrap
 from .synthesize import SynthesizedMechanism, SynthesisResult, _frame
@@ -371,8 +371,10 @@ class FittedMechanism(SynthesizedMechanism):
         box = self.margin_details[j]
         name = names[j] if names is not None else f"pose {j + 1}"
         unit = "mm" if k < 3 else "deg"
-        return (f"outside: {name} {TOLERANCE_KEYS[k]} = {self.offsets[j][k]:+.4g} {unit}, margin {box[k]:+.4g}"
-                + (" (held at 0: not in its box)" if self._bounds_of(j, k) is None else ""))
+        if self._bounds_of(j, k) is None:
+            return (f"outside: {name} {TOLERANCE_KEYS[k]} = {self.offsets[j][k]:+.4g} {unit}, which its box holds at 0 "
+                    f"(not listed; margin {box[k]:+.4g} in units of {ZERO_WIDTH_TOL:g} {unit})")
+        return f"outside: {name} {TOLERANCE_KEYS[k]} = {self.offsets[j][k]:+.4g} {unit}, margin {box[k]:+.4g}"
 
     def _bounds_of(self, j: int, k: int):
         return self._tolerances[j].bounds[k] if self._tolerances and self._tolerances[j] is not None else None
@@ -855,8 +857,32 @@ def _report(prob: _Problem, m: dict, ps: Sequence[Pose], origin, L, ell) -> Fitt
     )
 
 
+def random_problem(rng: np.random.Generator, n: int, sigma_mm: float = 0.0, sigma_deg: float = 0.0):
+    """A random n-pose problem with a known answer, for tests and benchmarks: a
+    :func:`~synthesis.spatial2r.mechanism.random_mechanism`, joint angles (n, 2) (pose 1 at
+    zero, the others uniform in [-π, π)²), its poses (n, 4, 4) and noisy copies of them (a list):
+    each position coordinate plus N(0, sigma_mm²) mm, each rotation turned (on the left) by a
+    rotation vector of components N(0, sigma_deg²) deg. Returns (mechanism, angles, poses, noisy)."""
+    from .mechanism import random_mechanism, rotation_matrices
+
+    m = random_mechanism(rng)
+    th = np.vstack([[0.0, 0.0], rng.uniform(-np.pi, np.pi, (n - 1, 2))])
+    true = m.forward(th[:, 0], th[:, 1])
+    noisy = []
+    for T in true:
+        T = np.array(T)
+        T[:3, 3] += rng.normal(0.0, sigma_mm, 3)
+        v = rng.normal(0.0, math.radians(sigma_deg), 3)
+        a = float(np.linalg.norm(v))
+        if a > 0:
+            T[:3, :3] = rotation_matrices(v / a, np.array(a)) @ T[:3, :3]
+        noisy.append(T)
+    return m, th, true, noisy
+
+
 __all__ = [
     "synthesize_approximate",
+    "random_problem",
     "select_subsets",
     "pose_margins",
     "ApproximateResult",
