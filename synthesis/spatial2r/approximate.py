@@ -24,14 +24,16 @@ is the reference (θ1 = θ2 = 0, DESIGN.md), reached exactly, so the 12 structur
 (F, B, W1, P1) and the 2(n - 1) joint angles are fitted (``reference="free"`` also fits the
 paw's pose T1 at θ = 0, 6 more parameters, so that no pose is privileged). The structural
 parameters are kept on their manifold exactly, by construction, not by a penalty: each axis
-is a line, a unit direction ``u = K Rx(a) Ry(b) e_z`` (a rotation of the base vector e_z by
-two angles in a chart K around the start) through a point ``c = c0 + K (s, t, 0)`` in the
-plane of the chart: 4 numbers a line, 8 for the two (a spatial 2R dyad has 8 degrees of
-freedom). ``|F| = |W1| = 1`` holds identically, and B, P1 are computed at the end as the feet
-of the common perpendicular of the two lines, so that (4)-type conditions (B and P1 on the
-common normal: ``F . (P1 - B) = W1 . (P1 - B) = 0``) hold by construction. The residual is a
-function of the two lines alone, so the fit is as well posed for nearly parallel axes
-(B far out) as for any other. A chart is recentred when the fit moves far from its centre.
+is a line (:class:`LineChart`), a unit direction ``u = K G e_z`` with ``G = Rx(a) Ry(b)`` (a
+rotation of the base vector e_z by two angles, in a frame K around the start) through the
+point ``c = c0 + K G (s, t, 0)``: 4 numbers a line, 8 for the two (a spatial 2R dyad has 8
+degrees of freedom). Equations (8) and (9), ``|F| = |W1| = 1``, hold identically, and B, P1
+are computed at the end as the feet of the common perpendicular of the two lines, so that
+(4) and (5) at j = 1, ``F . (P1 - B) = W1 . (P1 - B) = 0``, hold by construction; at the
+other poses the axis is carried with the arm as in eq. (2) (``W_j = R_1j W1``) by the forward
+kinematics itself. The residual is a function of the two lines alone, so the fit is as well
+posed for nearly parallel axes (B far out) as for any other. A chart is recentred when the
+fit moves far from its centre.
 
 **The search.** Seeds are the exact mechanisms of 3-pose subsets (every subset for small n,
 else a selected set spread over the poses; :func:`select_subsets`), solved by the exact
@@ -76,6 +78,8 @@ SAME_SEED_TOL = 1e-4
 #: A triple whose poses turn the paw less than this (rad) between two of them is not solved
 #: exactly: equations (4)-(9) are ill-conditioned or degenerate there (equal poses, translations).
 MIN_SUBSET_ROTATION = 1e-3
+#: Beyond this many triples, the subsets are chosen among a fixed random sample of this many.
+MAX_CANDIDATE_TRIPLES = 20000
 #: A chart is recentred when one of its angles passes this (rad).
 RECENTRE_ANGLE = 0.5
 #: Tolerances of the Levenberg-Marquardt refinement (relative; in solver units).
@@ -246,6 +250,9 @@ class _Problem:
         return np.concatenate([pos, rot], axis=-1)
 
     def residual(self, x, charts) -> np.ndarray:
+        """The stacked r_j of the module docstring, 12 a pose (position, then the 9 rotation
+        entries), for the reference pose (free reference only) and the fitted poses, with the
+        forward kinematics T_j = Rot(F; θ1_j) Rot(W1; θ2_j) T1 (lengths in solver units)."""
         uF, cF, uW, cW, T1, th = self.unpack(x, charts)
         A1, _, _ = _screws(uF, cF, th[:, 0])
         A2, _, _ = _screws(uW, cW, th[:, 1])
@@ -256,6 +263,9 @@ class _Problem:
         return np.concatenate(parts)
 
     def jacobian(self, x, charts) -> np.ndarray:
+        """d residual / dx, analytic: the lines through :func:`_screws` (derivatives of Rodrigues'
+        formula and of the screw's point), T1 through its chart, the joint angles through the
+        twists (dRot/dθ = S Rot)."""
         Fc, Wc, Tc = charts
         uF, cF, uW, cW, T1, th = self.unpack(x, charts)
         duF, dcF = Fc.derivatives(x[0:4])
@@ -503,7 +513,8 @@ def select_subsets(poses: Sequence[Pose], max_subsets: int | None = None,
     when there are at most ``max_subsets`` (default :data:`DEFAULT_SUBSETS`); else a
     deterministic selection: triples ranked by the smallest rotation between two of their
     poses (the conditioning of the exact problem), picked greedily so that every pose is
-    used about equally often.
+    used about equally often (with more than :data:`MAX_CANDIDATE_TRIPLES` triples, among that
+    many drawn at random, with a fixed seed).
     """
     n = len(poses)
     limit = DEFAULT_SUBSETS if max_subsets is None else int(max_subsets)
@@ -513,8 +524,16 @@ def select_subsets(poses: Sequence[Pose], max_subsets: int | None = None,
     for i in range(n):
         for j in range(i + 1, n):
             ang[i, j] = ang[j, i] = rotation_angle(R[i], R[j])
+    idx = [k for k in range(n) if use[k]]
+    m = len(idx)
+    if m * (m - 1) * (m - 2) // 6 <= MAX_CANDIDATE_TRIPLES:
+        triples = itertools.combinations(idx, 3)
+    else:  # very many poses: rank a fixed random sample of the triples
+        rng = np.random.default_rng([len(poses), 15])
+        picks = {tuple(sorted(rng.choice(idx, 3, replace=False).tolist())) for _ in range(MAX_CANDIDATE_TRIPLES)}
+        triples = sorted(picks)
     cands = []
-    for t in itertools.combinations([k for k in range(n) if use[k]], 3):
+    for t in triples:
         score = min(ang[t[0], t[1]], ang[t[0], t[2]], ang[t[1], t[2]])
         if score >= MIN_SUBSET_ROTATION:
             cands.append((t, score))
