@@ -220,8 +220,10 @@ def test_tolerance_margins_agree_with_the_sweep():
     The sweep samples offsets inside the boxes of its file and solves each triple exactly; here each
     sampled triple is fitted (n = 3) and the poses the fit reaches are measured against the nominal poses'
     boxes by forward kinematics: the same offsets, the same normalised margins, all within."""
-    from synthesis.sweep import _margin, read_sweep, sweep
+    from synthesis.poses import TOLERANCE_KEYS
+    from synthesis.sweep import OFFSETS, _margin, read_sweep, sweep
 
+    assert TOLERANCE_KEYS == OFFSETS  # one set of keys for both files
     spec = replace(read_sweep(files("synthesis") / "data" / "wpst_sweep.toml"), n=4, requirements=False, tune=False)
     table = sweep(spec, progress=False)
     nominal = [Pose.from_matrix(T, name=nm).with_fit(tolerance={k: list(v) for k, v in tol.items()})
