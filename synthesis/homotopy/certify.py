@@ -142,21 +142,23 @@ def _scale(Y, lo, hi):
 
 def _polynomial_map_intervals(pm, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Enclosures of the outputs of a PolynomialMap with real coefficients at the real
-    point p, vectorised: monomials of p by interval products, then sums."""
-    Mlo = np.ones(pm.n_monomials)
-    Mhi = np.ones(pm.n_monomials)
+    point p (n_p,), or at each row of p (M, n_p), vectorised: monomials of p by interval
+    products, then sums."""
+    lead = p.shape[:-1]
+    Mlo = np.ones(lead + (pm.n_monomials,))
+    Mhi = np.ones(lead + (pm.n_monomials,))
     for idx, parent, var in pm.levels:
-        Mlo[idx], Mhi[idx] = _mul(Mlo[parent], Mhi[parent], p[var], p[var])
+        Mlo[..., idx], Mhi[..., idx] = _mul(Mlo[..., parent], Mhi[..., parent], p[..., var], p[..., var])
     a = np.real(pm._t_coef)
     if np.any(a != np.round(a)) or np.any(np.abs(a) >= 2**53):
         raise ValueError("certification expects integer coefficients in the parameter polynomials")
     # integer coefficient x interval: the products are rounded, so widen them
-    tlo, thi = _mul(a, a, Mlo[pm._t_mono], Mhi[pm._t_mono])
-    lo = np.zeros(pm.n_outputs)
-    hi = np.zeros(pm.n_outputs)
+    tlo, thi = _mul(a, a, Mlo[..., pm._t_mono], Mhi[..., pm._t_mono])
+    lo = np.zeros(lead + (pm.n_outputs,))
+    hi = np.zeros(lead + (pm.n_outputs,))
     if a.size:
         slo, shi = _sum_reduceat(tlo, thi, pm._starts)
-        lo[pm._present], hi[pm._present] = slo, shi
+        lo[..., pm._present], hi[..., pm._present] = slo, shi
     return lo, hi
 
 
@@ -174,7 +176,9 @@ class Certificate:
 
 class IntervalEvaluator:
     """Interval enclosures of F and F' over boxes for a :class:`System` whose
-    coefficients are enclosed by intervals computed from the parameters."""
+    coefficients are enclosed by intervals computed from the parameters: one parameter
+    point ``p`` (n_p,), or one per box ((M, n_p); then :meth:`F` and :meth:`J` take the
+    ``rows`` their boxes belong to). Boxes may carry leading batch dimensions."""
 
     def __init__(self, system: System, p=None):
         from .system import PolynomialMap
@@ -187,42 +191,60 @@ class IntervalEvaluator:
         if p is not None and isinstance(pm, PolynomialMap) and np.all(np.imag(pm.coeffs) == 0):
             lo, hi = _polynomial_map_intervals(pm, np.real(np.asarray(p, dtype=complex)))
         else:
-            vals = system.generic_coefficients(None if p is None else [Interval._of(float(v)) for v in np.real(p)])
-            ivs = [Interval._of(v) for v in vals]
-            lo = np.array([iv.lo for iv in ivs])
-            hi = np.array([iv.hi for iv in ivs])
-        self.clo, self.chi = lo[c.term_order], hi[c.term_order]
+            rows = [None] if p is None or np.ndim(p) < 2 else list(np.real(p))
+            if p is not None and np.ndim(p) < 2:
+                rows = [np.real(p)]
+            lo, hi = [], []
+            for q in rows:
+                vals = system.generic_coefficients(None if q is None else [Interval._of(float(v)) for v in q])
+                ivs = [Interval._of(v) for v in vals]
+                lo.append([iv.lo for iv in ivs])
+                hi.append([iv.hi for iv in ivs])
+            lo, hi = np.array(lo), np.array(hi)
+            if p is None or np.ndim(p) < 2:
+                lo, hi = lo[0], hi[0]
+        self.clo, self.chi = lo[..., c.term_order], hi[..., c.term_order]
         self.c = c
+
+    def _coefficients(self, rows):
+        if self.clo.ndim == 1 or rows is None:
+            return self.clo, self.chi
+        return self.clo[rows], self.chi[rows]
 
     def _monomials(self, lo, hi):
         c = self.c
-        Mlo = np.ones(c.n_monomials)
-        Mhi = np.ones(c.n_monomials)
+        lead = lo.shape[:-1]
+        Mlo = np.ones(lead + (c.n_monomials,))
+        Mhi = np.ones(lead + (c.n_monomials,))
         for idx, parent, var in c.levels:
-            Mlo[idx], Mhi[idx] = _mul(Mlo[parent], Mhi[parent], lo[var], hi[var])
+            Mlo[..., idx], Mhi[..., idx] = _mul(Mlo[..., parent], Mhi[..., parent], lo[..., var], hi[..., var])
         return Mlo, Mhi
 
-    def F(self, lo, hi):
+    def F(self, lo, hi, rows=None):
         c = self.c
+        clo, chi = self._coefficients(rows)
         Mlo, Mhi = self._monomials(lo, hi)
-        tlo, thi = _mul(self.clo, self.chi, Mlo[c.term_mono], Mhi[c.term_mono])
+        tlo, thi = _mul(clo, chi, Mlo[..., c.term_mono], Mhi[..., c.term_mono])
         return _sum_reduceat(tlo, thi, c.eq_starts)
 
-    def J(self, lo, hi):
+    def J(self, lo, hi, rows=None):
         c = self.c
         S = self.system
+        clo, chi = self._coefficients(rows)
         Mlo, Mhi = self._monomials(lo, hi)
         # coefficient x exponent: an interval times an exact float, rounded outward (exact
         # for the factors 1 and 2 of the 2R system, not for every factor: 3 c may round)
         f = c.d_factor
-        dlo, dhi = _mul(self.clo[c.d_term], self.chi[c.d_term], f, f)
-        tlo, thi = _mul(dlo, dhi, Mlo[c.d_mono], Mhi[c.d_mono])
+        dlo, dhi = _mul(clo[..., c.d_term], chi[..., c.d_term], f, f)
+        tlo, thi = _mul(dlo, dhi, Mlo[..., c.d_mono], Mhi[..., c.d_mono])
         slo, shi = _sum_reduceat(tlo, thi, c.d_starts)
+        lead = lo.shape[:-1]
         n = S.n_equations * S.n_variables
-        Jlo = np.zeros(n)
-        Jhi = np.zeros(n)
-        Jlo[c.d_targets], Jhi[c.d_targets] = slo, shi
-        return Jlo.reshape(S.n_equations, S.n_variables), Jhi.reshape(S.n_equations, S.n_variables)
+        Jlo = np.zeros(lead + (n,))
+        Jhi = np.zeros(lead + (n,))
+        Jlo[..., c.d_targets], Jhi[..., c.d_targets] = slo, shi
+        shape = lead + (S.n_equations, S.n_variables)
+        return Jlo.reshape(shape), Jhi.reshape(shape)
 
 
 def krawczyk(
@@ -236,42 +258,91 @@ def krawczyk(
     ``system`` (at real parameters ``p``). Boxes of relative radius ``radii`` (times
     1 + |x_i|) are tried in turn; the first that passes is returned."""
     x = np.asarray(np.real(x), dtype=float)
-    n = x.size
-    ev = evaluator or IntervalEvaluator(system, p)
-    Jm = system.jacobian(x[None, :].astype(complex), p)[0].real
+    return krawczyk_batch(system, x[None, :], p, radii, evaluator)[0]
+
+
+def _inverses(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverses of a batch of matrices, and which were invertible."""
     try:
-        Y = np.linalg.inv(Jm)
+        return np.linalg.inv(J), np.ones(J.shape[0], dtype=bool)
     except np.linalg.LinAlgError:
-        return Certificate(False, float("nan"), x, x, float("inf"), "the Jacobian at the point is singular")
-    flo, fhi = ev.F(x, x)
+        Y = np.zeros_like(J)
+        ok = np.zeros(J.shape[0], dtype=bool)
+        for i in range(J.shape[0]):
+            try:
+                Y[i] = np.linalg.inv(J[i])
+                ok[i] = True
+            except np.linalg.LinAlgError:
+                pass
+        return Y, ok
+
+
+def krawczyk_batch(
+    system: System,
+    X,
+    p=None,
+    radii=(1e-12, 1e-10, 1e-8, 1e-6),
+    evaluator: IntervalEvaluator | None = None,
+) -> list[Certificate]:
+    """:func:`krawczyk` for the real points X (M, n) at once: the parameters ``p`` are one
+    point (n_p,) shared by all or one per point (M, n_p). For each point and each
+    radius in turn, the Krawczyk operator
+
+        K(X) = x~ - Y F(x~) + (I - Y F'(X)) (X - x~),   Y = F'(x~)^-1,
+
+    is enclosed in interval arithmetic over the box X of relative radius rho; K(X) in
+    the interior of X proves exactly one (nonsingular) root in X. Points go on to the
+    next radius only while unproven; every operation is row by row, so a point's
+    certificate does not depend on the other points."""
+    X = np.atleast_2d(np.asarray(np.real(X), dtype=float))
+    M, n = X.shape
+    ev = evaluator or IntervalEvaluator(system, p)
+    per_row = ev.clo.ndim == 2
+    Jm = system.jacobian(X.astype(complex), p)
+    Jm = np.broadcast_to(Jm, (M,) + Jm.shape[1:]).real
+    Y, inv_ok = _inverses(np.ascontiguousarray(Jm))
+    out: list[Certificate | None] = [None] * M
+    for i in np.nonzero(~inv_ok)[0]:
+        out[i] = Certificate(False, float("nan"), X[i], X[i], float("inf"), "the Jacobian at the point is singular")
+    todo = np.nonzero(inv_ok)[0]
+    if todo.size == 0:
+        return out
+    rows = todo if per_row else None
+    x = X[todo]
+    Y = Y[todo]
+    flo, fhi = ev.F(x, x, rows)
     # Y F(x~)
-    ylo, yhi = _scale(Y, flo[None, :], fhi[None, :])
+    ylo, yhi = _scale(Y, flo[:, None, :], fhi[:, None, :])
     yflo, yfhi = _sum_last(ylo, yhi)
-    last = None
+    I = np.eye(n)
+    live = np.arange(todo.size)
     for rho in radii:
-        r = _up(rho * (1.0 + np.abs(x)))
-        Xlo, Xhi = _down(x - r), _up(x + r)
-        Jlo, Jhi = ev.J(Xlo, Xhi)
-        # Y J(X): (n, n, n) products, summed over the middle index
-        plo, phi = _scale(Y[:, :, None], Jlo[None, :, :], Jhi[None, :, :])
-        YJlo, YJhi = _sum_last(np.swapaxes(plo, 1, 2), np.swapaxes(phi, 1, 2))
+        if live.size == 0:
+            break
+        xl = x[live]
+        r = _up(rho * (1.0 + np.abs(xl)))
+        Xlo, Xhi = _down(xl - r), _up(xl + r)
+        Jlo, Jhi = ev.J(Xlo, Xhi, None if rows is None else rows[live])
+        # Y J(X): (m, n, n, n) products, summed over the middle index
+        Yl = Y[live]
+        plo, phi = _scale(Yl[:, :, :, None], Jlo[:, None, :, :], Jhi[:, None, :, :])
+        YJlo, YJhi = _sum_last(np.swapaxes(plo, 2, 3), np.swapaxes(phi, 2, 3))
         # I - Y J(X)
-        I = np.eye(n)
         Mlo, Mhi = _down(I - YJhi), _up(I - YJlo)
         # (X - x~)
-        dlo, dhi = _down(Xlo - x), _up(Xhi - x)
-        qlo, qhi = _mul(Mlo, Mhi, dlo[None, :], dhi[None, :])
+        dlo, dhi = _down(Xlo - xl), _up(Xhi - xl)
+        qlo, qhi = _mul(Mlo, Mhi, dlo[:, None, :], dhi[:, None, :])
         slo, shi = _sum_last(qlo, qhi)
         # K = x~ - Y F(x~) + (I - Y J)(X - x~)
-        klo = _down(_down(x - yfhi) + slo)
-        khi = _up(_up(x - yflo) + shi)
-        inside = np.all(klo > Xlo) and np.all(khi < Xhi)
-        contraction = float(np.max((khi - klo) / (Xhi - Xlo)))
-        last = Certificate(bool(inside), rho, Xlo, Xhi, contraction,
-                           "K(X) lies inside X: a unique root in the box" if inside else "K(X) is not inside X")
-        if inside:
-            return last
-    return last
+        klo = _down(_down(xl - yfhi[live]) + slo)
+        khi = _up(_up(xl - yflo[live]) + shi)
+        inside = np.all(klo > Xlo, axis=1) & np.all(khi < Xhi, axis=1)
+        contraction = np.max((khi - klo) / (Xhi - Xlo), axis=1)
+        for j, i in enumerate(live):
+            out[todo[i]] = Certificate(bool(inside[j]), rho, Xlo[j], Xhi[j], float(contraction[j]),
+                                       "K(X) lies inside X: a unique root in the box" if inside[j] else "K(X) is not inside X")
+        live = live[~inside]
+    return out
 
 
-__all__ = ["krawczyk", "Certificate", "Interval", "IntervalEvaluator"]
+__all__ = ["krawczyk", "krawczyk_batch", "Certificate", "Interval", "IntervalEvaluator"]

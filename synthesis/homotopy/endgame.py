@@ -24,7 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .tracker import DONE, MAX_STEPS, MIN_STEP, RUNNING, STATUS_TEXT, Circle, LogRadial, TrackerOptions, advance, newton, track, velocity
+from .tracker import (DONE, MAX_STEPS, MIN_STEP, RUNNING, STATUS_TEXT, Circle, LogRadial, TrackerOptions, advance, newton,
+                      restrict, track, velocity)
 
 
 @dataclass(frozen=True)
@@ -113,7 +114,7 @@ def cauchy_endgame(hom, X, options: EndgameOptions = EndgameOptions()):
                 break
             sums[live] += pts[live]
             th0 = np.full(live.size, (k % M) * dtheta)
-            res = track(hom, pts[live], th0, th0 + dtheta, Circle, r[A[live]], loop_opts)
+            res = track(restrict(hom, A[live]), pts[live], th0, th0 + dtheta, Circle, r[A[live]], loop_opts)
             steps[A[live]] += res["steps"]
             ok = res["status"] == DONE
             pts[live] = res["X"]
@@ -147,7 +148,7 @@ def cauchy_endgame(hom, X, options: EndgameOptions = EndgameOptions()):
         go = still[nxt >= o.min_radius]
         if go.size == 0:
             break
-        res = track(hom, cur[go], -np.log(r[go]), -np.log(r[go] * o.ratio), LogRadial, None, o.tracker)
+        res = track(restrict(hom, go), cur[go], -np.log(r[go]), -np.log(r[go] * o.ratio), LogRadial, None, o.tracker)
         steps[go] += res["steps"]
         ok = res["status"] == DONE
         cur[go] = res["X"]
@@ -226,7 +227,7 @@ def track_to_end(hom, X0, tracker: TrackerOptions, options: EndgameOptions = End
                 continue
             kap = kappa[sub]
             accept, Xc, tn, vn, newstep, reached = advance(
-                hom, LogRadial, X[sub], tau[sub], v[sub], step[sub], next_cp[sub], zeros[sub], opts, kap
+                restrict(hom, sub), LogRadial, X[sub], tau[sub], v[sub], step[sub], next_cp[sub], zeros[sub], opts, kap
             )
             kappa[sub] = kap
             acc = sub[accept]
@@ -285,7 +286,7 @@ def track_to_end(hom, X0, tracker: TrackerOptions, options: EndgameOptions = End
                 # estimate; quadratic convergence there ends the endgame early
                 try_newton = np.nonzero((c == 1) & ~agree)[0]
                 if e.newton_exit and try_newton.size:
-                    Xn, conv, _, _, _ = newton(hom, E[try_newton], np.zeros(try_newton.size, dtype=complex), e.newton_tol, 4)
+                    Xn, conv, _, _, _ = newton(restrict(hom, Cb[try_newton]), E[try_newton], np.zeros(try_newton.size, dtype=complex), e.newton_tol, 4)
                     hit = try_newton[conv]
                     est[Cb[hit]] = Xn[conv]
                     agree[hit] = True

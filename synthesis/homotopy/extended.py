@@ -158,7 +158,9 @@ def _monomials_cdd(levels, n_monomials: int, x: tuple) -> tuple:
 
 
 class ExtendedEvaluator:
-    """F(x; p) in complex double-double for a :class:`System` at one parameter point."""
+    """F(x; p) in complex double-double for a :class:`System` at one parameter point, or
+    at one parameter point per row (``p`` of shape (N, n_p): then :meth:`residual` takes
+    the ``rows`` its points belong to)."""
 
     def __init__(self, system: System, p=None):
         c = system._compiled
@@ -175,7 +177,8 @@ class ExtendedEvaluator:
             a = cdd(pm._t_coef)
             terms = cdd_mul(_take(Mp, pm._t_mono), tuple(v[None, :] for v in a))
             coef = _padded_sums(terms, pm._starts, pm._t_mono.size, pm.n_outputs, pm._present)
-            coef = tuple(v[0] for v in coef)
+            if np.ndim(p) < 2:
+                coef = tuple(v[0] for v in coef)
         else:
             coef = cdd(system.coefficients(p))
             self.exact_coefficients = False
@@ -183,11 +186,26 @@ class ExtendedEvaluator:
         self.coef_double = cdd_to_complex(coef) if K else np.zeros(0, dtype=complex)
         self.n_equations = system.n_equations
 
-    def residual(self, x: tuple) -> tuple:
-        """F at points x (complex double-double, each part (N, n)) -> (N, n_equations)."""
+    @property
+    def per_row(self) -> bool:
+        """Whether the coefficients are given per row (one parameter point per point)."""
+        return self.coef[0].ndim == 2
+
+    def coefficients_double(self, rows=None) -> np.ndarray:
+        """The coefficients rounded to double, (K,) or, per row, (len(rows), K)."""
+        return self.coef_double if rows is None or not self.per_row else self.coef_double[rows]
+
+    def residual(self, x: tuple, rows=None) -> tuple:
+        """F at points x (complex double-double, each part (N, n)) -> (N, n_equations);
+        with per-row coefficients, ``rows`` (N,) says whose coefficients each point takes
+        (default: all rows, in order)."""
         c = self.c
         M = _monomials_cdd(c.levels, c.n_monomials, x)
-        terms = cdd_mul(_take(M, c.term_mono), tuple(v[None, :] for v in self.coef))
+        if self.per_row:
+            coef = self.coef if rows is None else _take(self.coef, rows, axis=0)
+        else:
+            coef = tuple(v[None, :] for v in self.coef)
+        terms = cdd_mul(_take(M, c.term_mono), coef)
         return _padded_sums(terms, c.eq_starts, c.term_mono.size, self.n_equations, np.arange(self.n_equations))
 
 
@@ -251,7 +269,8 @@ def newton_test(
     contraction: float = 0.1,
     evaluator: ExtendedEvaluator | None = None,
 ) -> NewtonTest:
-    """Newton's method from the points ``x0`` (N, n) with double-double residuals, and the
+    """Newton's method from the points ``x0`` (N, n) with double-double residuals (at the
+    parameters ``p``, or at ``p[i]`` for point i when ``p`` is (N, n_p)), and the
     test of the module docstring: converged when a correction is below ``step_tol``
     (relative to 1 + |x|) and at most ``contraction`` times the one before.
 
@@ -265,7 +284,7 @@ def newton_test(
     x0 = np.array(np.atleast_2d(x0), dtype=complex)
     N, n = x0.shape
     x = cdd(x0)
-    coef = ev.coef_double
+    coef = ev.coefficients_double()
     steps = np.full((N, iterations), np.nan)
     converged = np.zeros(N, dtype=bool)
     extra = np.zeros(N, dtype=bool)  # passed: one more correction, then stop
@@ -274,9 +293,9 @@ def newton_test(
         if live.size == 0:
             break
         xl = _take(x, live, axis=0)
-        F = cdd_to_complex(ev.residual(xl))
+        F = cdd_to_complex(ev.residual(xl, live))
         xd = cdd_to_complex(xl)
-        J = system.jacobian_terms(xd, coef)
+        J = system.jacobian_terms(xd, ev.coefficients_double(live))
         dx, ok = solve_batch(J, -F[..., None])
         dx = dx[..., 0]
         with np.errstate(invalid="ignore", over="ignore"):

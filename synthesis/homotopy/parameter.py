@@ -180,6 +180,120 @@ class ParameterHomotopy:
         return y @ self._q()[1]
 
 
+@dataclass(frozen=True)
+class RationalCoefficients:
+    """Term coefficients along the paths of a batch of instances, as rational functions
+    of s: for instance b and term k,
+
+        c_k(s) = N_bk(s) / D_{b, u_k}(s)^e,
+
+    ``numerator`` (B, m + 1, K) and ``denominator`` (B, r + 1, G) hold the polynomial
+    coefficients by increasing power of s, ``uses`` (K,) the denominator of each term
+    and ``power`` the exponent e. Called with s (P,) and the instance of each path,
+    ``member`` (P,), it returns (c, dc/ds), both (P, K), by Horner's rule (the
+    derivative with it: p' <- p' s + p, p <- p s + a_j); every operation is row by
+    row, so a path's coefficients do not depend on the other rows.
+    """
+
+    numerator: np.ndarray
+    denominator: np.ndarray
+    uses: np.ndarray
+    power: int = 1
+
+    @property
+    def n_members(self) -> int:
+        return int(self.numerator.shape[0])
+
+    def take(self, members) -> "RationalCoefficients":
+        """The paths of some of the instances."""
+        members = np.asarray(members)
+        return RationalCoefficients(self.numerator[members], self.denominator[members], self.uses, self.power)
+
+    @staticmethod
+    def _horner(a: np.ndarray, member: np.ndarray, s: np.ndarray):
+        """Values and s-derivatives of the polynomials a[member] (P, deg + 1, k) at s (P,)."""
+        sc = s[:, None]
+        deg = a.shape[1] - 1
+        val = a[member, deg]
+        der = np.zeros_like(val)
+        for j in range(deg - 1, -1, -1):
+            der = der * sc + val
+            val = val * sc + a[member, j]
+        return val, der
+
+    def __call__(self, s: np.ndarray, member: np.ndarray):
+        s = np.asarray(s, dtype=complex)
+        num, dnum = self._horner(self.numerator, member, s)
+        den, dden = self._horner(self.denominator, member, s)
+        inv = (1.0 / den)[:, self.uses]
+        e = self.power
+        w = inv**e
+        c = num * w
+        dc = (dnum - e * num * dden[:, self.uses] * inv) * w
+        return c, dc
+
+
+@dataclass(frozen=True)
+class BatchParameterHomotopy:
+    """H(X, s) = F(X; p_b(s)) for many instances b of one family at once, on the same
+    random patches: path i belongs to instance ``member[i]``, and its term coefficients
+    along its path are ``coefficients(s, member)`` (:class:`RationalCoefficients`).
+
+    The interface of :class:`ParameterHomotopy` (``evaluate``, ``lift``), plus
+    :meth:`subset`, the homotopy of some of the rows (the tracker calls it for the
+    active paths, :func:`~synthesis.homotopy.tracker.restrict`).
+    """
+
+    system: System
+    patches: np.ndarray
+    coefficients: Callable
+    member: np.ndarray
+    q: tuple | None = None
+
+    def _q(self):
+        if self.q is None:
+            Q = patch_tangent_basis(self.patches, self.system.n_equations)
+            object.__setattr__(self, "q", (Q, np.ascontiguousarray(Q.T)))
+        return self.q
+
+    def subset(self, idx: np.ndarray) -> "BatchParameterHomotopy":
+        return BatchParameterHomotopy(self.system, self.patches, self.coefficients, self.member[idx], self._q())
+
+    def evaluate(self, X: np.ndarray, s: np.ndarray, need_t: bool = True, need_h: bool = True):
+        Q, _ = self._q()
+        S = self.system
+        coef, dcoef = self.coefficients(np.asarray(s, dtype=complex), self.member)
+        M = S.monomials(X)
+        H = S.evaluate_terms(X, coef, M) if need_h else None
+        Hs = S.evaluate_terms(X, dcoef, M) if need_t else None
+        return H, S.jacobian_terms(X, coef, M) @ Q, Hs
+
+    def lift(self, y: np.ndarray) -> np.ndarray:
+        return y @ self._q()[1]
+
+
+def _start_points(system: System, start_solutions) -> np.ndarray:
+    """The start solutions as a complex (S, n) array, checked against the system."""
+    if not system.is_square:
+        raise SolverError(f"the system has {system.n_equations} equations in {system.n_variables} unknowns; it must be square")
+    x0 = np.atleast_2d(np.asarray(start_solutions, dtype=complex))
+    if x0.shape[1] != system.n_variables:
+        raise SolverError(f"start solutions have {x0.shape[1]} coordinates; the system has {system.n_variables} unknowns")
+    return x0
+
+
+def _random_patches(gidx, n: int, seed: int) -> np.ndarray:
+    """One random unit complex patch per group (rows (m, n + m)), drawn from ``seed``."""
+    rng = np.random.default_rng(seed)
+    m = len(gidx)
+    patches = np.zeros((m, n + m), dtype=complex)
+    for g, cols in enumerate(gidx):
+        full = list(cols) + [n + g]
+        z = rng.standard_normal(len(full)) + 1j * rng.standard_normal(len(full))
+        patches[g, full] = z / np.linalg.norm(z)
+    return patches
+
+
 def _homogeneous_start(x: np.ndarray, gidx, patches: np.ndarray, n: int) -> np.ndarray:
     """Affine points (S, n) -> homogeneous coordinates on the patches (S, n + m)."""
     S = x.shape[0]
@@ -226,11 +340,7 @@ def solve_parameter(
     draws the patches. Returns a :class:`Result` with ``start_system="parameter"``.
     """
     t0 = time.perf_counter()
-    if not system.is_square:
-        raise SolverError(f"the system has {system.n_equations} equations in {system.n_variables} unknowns; it must be square")
-    x0 = np.atleast_2d(np.asarray(start_solutions, dtype=complex))
-    if x0.shape[1] != system.n_variables:
-        raise SolverError(f"start solutions have {x0.shape[1]} coordinates; the system has {system.n_variables} unknowns")
+    x0 = _start_points(system, start_solutions)
     if path is None:
         if target_parameters is None:
             raise SolverError("give target_parameters or a path")
@@ -238,13 +348,8 @@ def solve_parameter(
     if target_parameters is None:
         target_parameters = path(np.zeros(1))[0][0]
     gidx = _resolve_groups(system, groups)
-    rng = np.random.default_rng(seed)
-    n, m = system.n_variables, len(gidx)
-    patches = np.zeros((m, n + m), dtype=complex)
-    for g, cols in enumerate(gidx):
-        full = list(cols) + [n + g]
-        z = rng.standard_normal(len(full)) + 1j * rng.standard_normal(len(full))
-        patches[g, full] = z / np.linalg.norm(z)
+    n = system.n_variables
+    patches = _random_patches(gidx, n, seed)
     hom = ParameterHomotopy(system.homogenize(gidx), path, patches, coefficients_of_s)
     S = _homogeneous_start(x0, gidx, patches, n)
     t_setup = time.perf_counter()
@@ -265,6 +370,58 @@ def solve_parameter(
         timings={"setup_s": t_setup - t0, "track_s": t_done - t_setup},
         collisions=collisions,
     )
+
+
+def solve_parameter_batch(
+    system: System,
+    start_solutions: np.ndarray,
+    coefficients: RationalCoefficients,
+    target_parameters: np.ndarray,
+    *,
+    groups=None,
+    seed: int = 0,
+    symmetries: Sequence[Callable[[np.ndarray], np.ndarray]] = (),
+    options: SolveOptions = SolveOptions(),
+) -> list[Result]:
+    """:func:`solve_parameter` (``endgame=False``, coefficients along the path given) for
+    B instances of one family at once: the S start solutions are tracked to each of the
+    B targets (``target_parameters`` (B, n_p); ``coefficients`` the term coefficients
+    along the B paths), all S B paths in one loop (:func:`~synthesis.homotopy.solve.run_paths_batch`).
+
+    Returns one :class:`Result` per instance, equal to what :func:`solve_parameter` with
+    the same ``seed`` (patches) and that instance's coefficients gives; ``elapsed_s`` and
+    ``timings`` are those of the whole batch divided by B.
+    """
+    from .solve import run_paths_batch
+
+    t0 = time.perf_counter()
+    x0 = _start_points(system, start_solutions)
+    P1 = np.atleast_2d(np.asarray(target_parameters, dtype=complex))
+    B = P1.shape[0]
+    if coefficients.n_members != B:
+        raise SolverError(f"{coefficients.n_members} coefficient paths for {B} targets; give one path per target")
+    gidx = _resolve_groups(system, groups)
+    n = system.n_variables
+    patches = _random_patches(gidx, n, seed)
+    Ns = x0.shape[0]
+    member = np.repeat(np.arange(B), Ns)
+    hom = BatchParameterHomotopy(system.homogenize(gidx), patches, coefficients, member)
+    S = np.tile(_homogeneous_start(x0, gidx, patches, n), (B, 1))
+    t_setup = time.perf_counter()
+    out = run_paths_batch(system, P1[member], hom, S, gidx, options, [Ns] * B, symmetries=symmetries)
+    t_done = time.perf_counter()
+    names = tuple(system.variable_names)
+    grp = tuple(tuple(system.variable_names[i] for i in g) for g in gidx)
+    return [
+        Result(
+            variables=names, paths=paths, solutions=sols, start_system="parameter", groups=grp,
+            bezout_number=Ns, seed=seed, gamma=complex("nan"), real_tol=options.real_tol,
+            elapsed_s=(t_done - t0) / B,
+            timings={"setup_s": (t_setup - t0) / B, "track_s": (t_done - t_setup) / B},
+            collisions=collisions,
+        )
+        for paths, sols, collisions in out
+    ]
 
 
 @dataclass(frozen=True)
@@ -370,4 +527,5 @@ def monodromy(
     )
 
 
-__all__ = ["ParameterHomotopy", "linear_path", "solve_parameter", "monodromy", "MonodromyResult"]
+__all__ = ["ParameterHomotopy", "BatchParameterHomotopy", "RationalCoefficients", "linear_path", "solve_parameter",
+           "solve_parameter_batch", "monodromy", "MonodromyResult"]

@@ -38,7 +38,7 @@ from .homotopy import StraightLineHomotopy
 from .result import AT_INFINITY, FAILED, REGULAR, SINGULAR, PathResult, Result, Solution
 from .start import linear_product_start
 from .system import System
-from .tracker import DONE, STATUS_TEXT, Linear, LogRadial, TrackerOptions, track
+from .tracker import DONE, STATUS_TEXT, Linear, LogRadial, TrackerOptions, restrict, track
 
 
 @dataclass(frozen=True)
@@ -267,6 +267,68 @@ def run_paths(system: System, p, hom, S: np.ndarray, gidx, o: SolveOptions, endg
     return paths, sols, collisions
 
 
+def run_paths_batch(system: System, p: np.ndarray, hom, S: np.ndarray, gidx, o: SolveOptions, sizes: Sequence[int],
+                    symmetries: Sequence = ()):
+    """:func:`run_paths` (``endgame=False``) for a batch of instances of one family at once.
+
+    The paths of instance k are the rows ``sum(sizes[:k]) ..`` of ``S`` (homogeneous start
+    points), ``p`` (Npaths, n_p) the target parameters of each path's instance, and
+    ``hom`` a homotopy with per-path data (``subset``, see
+    :class:`~synthesis.homotopy.parameter.BatchParameterHomotopy`). All paths are tracked
+    in one loop (each with its own step size; finished paths leave the active set),
+    classified together, merged and checked for jumps instance by instance, and the paths
+    to retry (failed, not a solution, jumped) of every instance are tracked again together
+    with the tighter tracker and the endgame. Every computation is row by row, so an
+    instance's result does not depend on the others in the batch: the same as
+    :func:`run_paths` on that instance alone.
+
+    Returns one (paths, solutions, collisions) per instance.
+    """
+    Npaths = S.shape[0]
+    sizes = [int(k) for k in sizes]
+    bounds = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    if bounds[-1] != Npaths:
+        raise SolverError(f"the instance sizes add up to {bounds[-1]} paths; the batch has {Npaths}")
+    local = np.arange(Npaths) - np.repeat(bounds[:-1], sizes)
+    hidx = [system.n_variables + g for g in range(len(gidx))]
+    groups_h = list(zip(gidx, hidx))
+    eg = _track_straight(hom, S, o.tracker)
+    eg["retried"] = np.zeros(Npaths, dtype=bool)
+    paths = list(_classify(system, p, S, eg, gidx, hidx, o, local))
+
+    def per_instance(k):
+        ps = tuple(paths[bounds[k]:bounds[k + 1]])
+        sols = _merge(ps, o.duplicate_tol)
+        return ps, sols, _collisions(sols, symmetries, o.duplicate_tol)
+
+    out = [per_instance(k) for k in range(len(sizes))]
+    again: list[int] = []
+    redo: list[int] = []
+    for k, (ps, _, collisions) in enumerate(out):
+        a = sorted({q.index for q in ps if q.fate == FAILED} | {i for group in collisions for i in group})
+        if a:
+            redo.append(k)
+            again += [int(bounds[k]) + i for i in a]
+    if o.retry and again:
+        idx = np.array(again)
+        t2 = _tighter(o.tracker)
+        e2 = replace(o.endgame, tracker=_tighter(o.endgame.tracker))
+        sub = track_to_end(restrict(hom, idx), S[idx], t2, e2, groups_h)
+        for key in ("X", "cycle", "failed", "steps", "converged", "infinite", "reached_endgame", "rejected", "tau"):
+            eg[key][idx] = sub[key]
+        for j, i in enumerate(idx):
+            eg["failed_reason"][i] = sub["failed_reason"][j]
+        eg["retried"][idx] = True
+        rows = np.concatenate([np.arange(bounds[k], bounds[k + 1]) for k in redo])
+        sub_eg = {key: ([val[i] for i in rows] if isinstance(val, list) else val[rows]) for key, val in eg.items()}
+        again_paths = _classify(system, p[rows], S[rows], sub_eg, gidx, hidx, o, local[rows])
+        for i, q in zip(rows, again_paths):
+            paths[i] = q
+        for k in redo:
+            out[k] = per_instance(k)
+    return out
+
+
 def _collisions(sols: Sequence[Solution], symmetries: Sequence, tol: float) -> tuple[tuple[int, ...], ...]:
     """Groups of paths that ended on one regular solution, or (with ``symmetries``) on
     symmetric copies of one: path jumps."""
@@ -345,8 +407,8 @@ def _track_then_cauchy(hom, S, o: SolveOptions) -> dict:
         "reached_endgame": ok,
     }
     if ok.any():
-        sub = cauchy_endgame(hom, main["X"][ok], o.endgame)
         ii = np.nonzero(ok)[0]
+        sub = cauchy_endgame(restrict(hom, ii), main["X"][ok], o.endgame)
         for key in ("X", "cycle", "failed", "converged"):
             eg[key][ii] = sub[key]
         eg["steps"][ii] += sub["steps"]
@@ -355,10 +417,16 @@ def _track_then_cauchy(hom, S, o: SolveOptions) -> dict:
     return eg
 
 
-def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions) -> tuple[PathResult, ...]:
+def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions, index=None) -> tuple[PathResult, ...]:
     """Every path's fate: at infinity, or judged by Newton's method in extended precision
-    (:class:`SolveOptions`, :func:`~synthesis.homotopy.extended.newton_test`)."""
+    (:class:`SolveOptions`, :func:`~synthesis.homotopy.extended.newton_test`).
+
+    ``p`` is one parameter point, or one per path ((Npaths, n_p), a batch of instances);
+    ``index`` the number each PathResult carries (default 0 .. Npaths - 1; in a batch,
+    the path's number within its instance)."""
     Npaths, n = S.shape[0], system.n_variables
+    index = np.arange(Npaths) if index is None else np.asarray(index)
+    per_path = p is not None and np.ndim(p) == 2
     Xe = eg["X"]
     ok = eg["reached_endgame"]
     fates = np.array([FAILED] * Npaths, dtype=object)
@@ -396,10 +464,11 @@ def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions) -> tu
     cond = np.full(Npaths, np.nan)
     backward = np.full(Npaths, np.nan)
     if fin.size:
-        nt = newton_test(system, affine[fin], p, iterations=o.newton_iterations, step_tol=o.newton_step_tol,
+        pf = p[fin] if per_path else p
+        nt = newton_test(system, affine[fin], pf, iterations=o.newton_iterations, step_tol=o.newton_step_tol,
                          contraction=o.newton_contraction)
-        xg, resg, cng = refine(system, affine[fin], p, o.refine_iterations)
-        beg = backward_error(system, xg, p)
+        xg, resg, cng = refine(system, affine[fin], pf, o.refine_iterations)
+        beg = backward_error(system, xg, pf)
         for j, i in enumerate(fin):
             note = msgs[i] + "; " if msgs[i] else ""
             if nt.converged[j]:
@@ -434,7 +503,7 @@ def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions) -> tu
     retried = eg.get("retried", np.zeros(Npaths, dtype=bool))
     return tuple(
         PathResult(
-            index=i,
+            index=int(index[i]),
             fate=str(fates[i]),
             start=S[i],
             projective=Xe[i],
@@ -486,4 +555,4 @@ def _merge(paths: Sequence[PathResult], tol: float) -> tuple[Solution, ...]:
     return tuple(out)
 
 
-__all__ = ["solve", "SolveOptions", "refine", "run_paths"]
+__all__ = ["solve", "SolveOptions", "refine", "run_paths", "run_paths_batch"]

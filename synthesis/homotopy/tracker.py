@@ -114,6 +114,14 @@ def solve_batch(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return X, ok
 
 
+def restrict(hom, idx: np.ndarray):
+    """The homotopy for the rows ``idx`` of the current batch: a homotopy with per-path
+    data (each path its own target, :class:`~synthesis.homotopy.parameter.BatchParameterHomotopy`)
+    has a ``subset`` method; any other homotopy is the same for every row."""
+    sub = getattr(hom, "subset", None)
+    return hom if sub is None else sub(idx)
+
+
 def _norm(v: np.ndarray) -> np.ndarray:
     return np.max(np.abs(v), axis=1)
 
@@ -153,7 +161,7 @@ def newton(hom, X, s, tol, max_iter, ds=None, kappa=None):
     for k in range(max_iter):
         if live.size == 0:
             break
-        H, A, Hs = hom.evaluate(X[live], s[live], need_t=want_v)
+        H, A, Hs = (hom if live.size == N else restrict(hom, live)).evaluate(X[live], s[live], need_t=want_v)
         if want_v:
             rhs = np.stack([-H, -Hs * ds[live][:, None]], axis=2)
         else:
@@ -245,7 +253,7 @@ def track(hom, X0, tau0, tau1, pm=LogRadial, r=None, options: TrackerOptions = T
             break
         kap = kappa[idx]
         accept, Xc, tn, vn, newstep, reached = advance(
-            hom, pm, X[idx], tau[idx], v[idx], step[idx], tau1[idx], r[idx], o, kap
+            hom if idx.size == N else restrict(hom, idx), pm, X[idx], tau[idx], v[idx], step[idx], tau1[idx], r[idx], o, kap
         )
         kappa[idx] = kap
         a = idx[accept]
@@ -260,4 +268,4 @@ def track(hom, X0, tau0, tau1, pm=LogRadial, r=None, options: TrackerOptions = T
     return {"X": X, "tau": tau, "status": status, "steps": steps, "rejected": rejected, "step": step, "v": v}
 
 
-__all__ = ["TrackerOptions", "track", "advance", "newton", "velocity", "solve_batch", "LogRadial", "Linear", "Circle", "STATUS_TEXT"]
+__all__ = ["TrackerOptions", "track", "advance", "newton", "velocity", "solve_batch", "restrict", "LogRadial", "Linear", "Circle", "STATUS_TEXT"]

@@ -1,10 +1,11 @@
 """Spatial 2R synthesis of seed 002: equations (4)-(9), ``synthesize``, the mechanism."""
 from .equations import GROUPS, LABELS, UNKNOWNS, ConstraintEquations, constraint_equations, displacement_parameters
 from .mechanism import Mechanism, random_mechanism, rotation_matrices, screw_transforms
-from .synthesize import SynthesisResult, SynthesizedMechanism, synthesize, two_r_system
+from .synthesize import SynthesisResult, SynthesizedMechanism, synthesize, synthesize_batch, two_r_system
 
 __all__ = [
     "synthesize",
+    "synthesize_batch",
     "SynthesisResult",
     "SynthesizedMechanism",
     "Mechanism",

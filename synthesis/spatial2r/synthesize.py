@@ -18,7 +18,7 @@ residual of reaching each pose are reported.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Sequence
 
 import numpy as np
@@ -276,22 +276,151 @@ def synthesize(
         (default: the cached one of :func:`two_r_system`).
     """
     t0 = time.perf_counter()
+    if method not in ("parameter", "multihomogeneous"):
+        raise InputError(f"method = {method!r} is not known; use 'parameter' (default) or 'multihomogeneous'")
+    inst = _prepare(poses, length_scale)
+    if system is None:
+        system = two_r_system()
+    first = _parameter_solve(system, inst.params, seed, options) if method == "parameter" else None
+    out = _finish(system, [inst], [first], method, seed, options, certify)[0]
+    return replace(out, elapsed_s=time.perf_counter() - t0)
+
+
+def synthesize_batch(
+    poses,
+    *,
+    seed: int = 0,
+    certify: bool = True,
+    length_scale: float | None = None,
+    options: SolveOptions = SolveOptions(),
+    system=None,
+    errors: str = "raise",
+) -> list:
+    """:func:`synthesize` (the fast parameter homotopy) for many pose triples at once.
+
+    ``poses``: an array (N, 3, 4, 4) or a sequence of N pose triples (each as
+    :func:`synthesize` takes them). The 6 N parameter-homotopy paths (6 sign orbits per
+    triple) are tracked together in one vectorised loop, each with its own adaptive step
+    (finished paths leave the active set; :func:`~synthesis.homotopy.parameter.solve_parameter_batch`),
+    classified together, and every real solution of every triple is certified in one
+    batched Krawczyk test (:func:`~synthesis.homotopy.certify.krawczyk_batch`). Only the
+    triples whose paths failed or jumped go on, one by one, to the detour and, if need
+    be, the full 264-path homotopy, exactly as in :func:`synthesize`.
+
+    Returns one :class:`SynthesisResult` per triple, in order, with the same content as
+    ``synthesize(triple, seed=seed, ...)`` (every computation is row by row, so a triple's
+    result does not depend on the others); ``elapsed_s`` is the batch's time divided by N.
+    A triple that :func:`synthesize` would refuse (degenerate, wrong count) raises its
+    error with ``errors="raise"`` (default); with ``errors="return"`` the exception
+    object takes that triple's place in the list and the others are solved.
+    """
+    from ..errors import SynthesisError
+
+    t0 = time.perf_counter()
+    if errors not in ("raise", "return"):
+        raise InputError(f"errors = {errors!r} is not known; use 'raise' or 'return'")
+    items = _triples(poses)
+    out: list = [None] * len(items)
+    good: list[int] = []
+    insts: list[_Instance] = []
+    for k, item in enumerate(items):
+        try:
+            insts.append(_prepare(item, length_scale))
+            good.append(k)
+        except SynthesisError as exc:
+            if errors == "raise":
+                raise
+            out[k] = exc
+    if system is None:
+        system = two_r_system()
+    if insts:
+        firsts = _parameter_solve_batch(system, np.array([i.params for i in insts]), seed, options)
+        done = _finish(system, insts, firsts, "parameter", seed, options, certify)
+        each = (time.perf_counter() - t0) / len(items)
+        for k, r in zip(good, done):
+            out[k] = replace(r, elapsed_s=each)
+    return out
+
+
+def _triples(poses) -> list:
+    """The pose triples of :func:`synthesize_batch`'s argument."""
+    if isinstance(poses, np.ndarray):
+        if poses.ndim != 4 or poses.shape[2:] != (4, 4):
+            raise PoseError(f"poses of shape {poses.shape}: give an array (N, 3, 4, 4) or a list of pose triples")
+        return list(poses)
+    try:
+        return list(poses)
+    except TypeError:
+        raise PoseError(f"poses = {poses!r}: give an array (N, 3, 4, 4) or a list of pose triples") from None
+
+
+@dataclass(frozen=True)
+class _Instance:
+    """One validated pose triple and the solver's view of it."""
+
+    poses: tuple
+    params: np.ndarray
+    origin: np.ndarray
+    L: float
+
+
+def _prepare(poses, length_scale) -> _Instance:
     ps = as_poses(poses)
     if len(ps) != 3:
         raise PoseError(
             f"a spatial 2R synthesis takes exactly 3 key poses, got {len(ps)}; give the poses of points 1, 4 and 8"
         )
-    if method not in ("parameter", "multihomogeneous"):
-        raise InputError(f"method = {method!r} is not known; use 'parameter' (default) or 'multihomogeneous'")
     check_pose_set(ps)
     params, origin, L = solver_parameters(ps, length_scale)
-    if system is None:
-        system = two_r_system()
+    return _Instance(tuple(ps), params, origin, L)
+
+
+def _finish(system, insts, firsts, method: str, seed: int, options: SolveOptions, certify: bool) -> list[SynthesisResult]:
+    """From the first solve of each instance (the direct parameter homotopy, or None for
+    ``method="multihomogeneous"``) to its :class:`SynthesisResult`: the detour and the full
+    solve where paths failed or jumped, the real solutions as canonical mechanisms (one
+    per sign orbit, dyads compared as lines), all certified in one batched Krawczyk test."""
+    staged = [_stages(system, inst, first, method, seed, options) for inst, first in zip(insts, firsts)]
+    certs: list = [None] * sum(len(st["found"]) for st in staged)
+    if certify and certs:
+        from ..homotopy.certify import krawczyk_batch
+
+        xs = np.array([f["x"] for st in staged for f in st["found"]])
+        ps = np.array([inst.params for inst, st in zip(insts, staged) for _ in st["found"]])
+        certs = krawczyk_batch(system, xs, ps)
+    out = []
+    k = 0
+    for inst, st in zip(insts, staged):
+        mechs = []
+        for f in st["found"]:
+            mechs.append(_synthesized(f, inst, certs[k]))
+            k += 1
+        mechs.sort(key=lambda m: m.L2)
+        out.append(SynthesisResult(
+            poses=inst.poses,
+            mechanisms=tuple(mechs),
+            solve=st["result"],
+            length_scale=inst.L,
+            origin=inst.origin,
+            elapsed_s=0.0,
+            real_solutions=st["n_real"],
+            method=method,
+            fell_back=st["fell_back"],
+            full_solve=st["full"] if (method == "parameter" and st["full"] is not None) else None,
+            detour_solve=st["detour"],
+            notes=tuple(st["notes"]),
+        ))
+    return out
+
+
+def _stages(system, inst: _Instance, result, method: str, seed: int, options: SolveOptions) -> dict:
+    """The solves of one instance after its first (detour, full solve) and its distinct
+    real mechanisms (dicts: canonical mechanism, solution, sign copies, paths, solutions)."""
+    params = inst.params
     fell_back = False
     notes: list[str] = []
     full = detour = None
     if method == "parameter":
-        result = _parameter_solve(system, params, seed, options)
         bad = _bad_paths(result)
         if bad:  # all orbits along another path, through a random complex member of the family
             rng = np.random.default_rng([seed, 17])
@@ -333,6 +462,7 @@ def synthesize(
                 add(sol.x.real, {_sign_pattern(sol.x.real)}, sol.path_indices, sol)
 
     # back to mm, one canonical mechanism per sign orbit (dyads compared as lines)
+    ps, L, origin = inst.poses, inst.L, inst.origin
     found: list[dict] = []
     for x, copies, idx, sol in cands:
         F, B, W, P = x[0:3], x[3:6] * L + origin, x[6:9], x[9:12] * L + origin
@@ -346,57 +476,39 @@ def synthesize(
         else:
             found.append({"mech": mech, "x": x, "copies": set(copies), "paths": list(idx), "sols": [sol]})
     n_real = sum(len(f["copies"]) for f in found)
-    for k, f in enumerate(found):
+    for f in found:
         if len(f["copies"]) < 4:
             notes.append(f"the mechanism with L2 = {f['mech'].L2:.4f} mm: the full solve reached {len(f['copies'])} of "
                          "its 4 sign copies (the others are exact copies under F -> -F, W1 -> -W1), so real_solutions "
                          "is not 4 x the number of mechanisms")
-    mechs = []
-    evaluator = None
-    if certify and found:
-        from ..homotopy.certify import IntervalEvaluator, krawczyk
+    return {"result": result, "detour": detour, "full": full, "fell_back": fell_back, "notes": notes,
+            "found": found, "n_real": n_real}
 
-        evaluator = IntervalEvaluator(system, params)  # interval coefficients, once per solve
-    for f in found:
-        mech, xs = f["mech"], f["x"]
-        angles = []
-        resid = []
-        for p in ps:
-            th1, th2, dp, dr = mech.joint_angles(p.matrix)
-            angles.append((th1, th2))
-            resid.append((dp, dr))
-        angles = np.array(angles)
-        angles[0] = 0.0  # pose 1 is the reference by construction
-        cert = krawczyk(system, xs, params, evaluator=evaluator) if certify else None
-        sols = f["sols"]
-        mechs.append(
-            SynthesizedMechanism(
-                mechanism=mech,
-                joint_angles=angles,
-                pose_residuals=np.array(resid),
-                equation_residual=float(max(q.residual for q in sols)),
-                condition=float(max(q.condition for q in sols)),
-                paths=tuple(sorted(f["paths"])),
-                certified=bool(cert is not None and cert.certified),
-                certificate=cert,
-                backward_error=float(max(q.backward_error for q in sols)),
-                length_scale=L,
-            )
-        )
-    mechs.sort(key=lambda m: m.L2)
-    return SynthesisResult(
-        poses=tuple(ps),
-        mechanisms=tuple(mechs),
-        solve=result,
-        length_scale=L,
-        origin=origin,
-        elapsed_s=time.perf_counter() - t0,
-        real_solutions=n_real,
-        method=method,
-        fell_back=fell_back,
-        full_solve=full if (method == "parameter" and full is not None) else None,
-        detour_solve=detour,
-        notes=tuple(notes),
+
+def _synthesized(f: dict, inst: _Instance, cert) -> SynthesizedMechanism:
+    """One found mechanism with its joint angles at every pose, the forward-kinematics
+    residual of reaching each, and its certificate."""
+    mech = f["mech"]
+    angles = []
+    resid = []
+    for p in inst.poses:
+        th1, th2, dp, dr = mech.joint_angles(p.matrix)
+        angles.append((th1, th2))
+        resid.append((dp, dr))
+    angles = np.array(angles)
+    angles[0] = 0.0  # pose 1 is the reference by construction
+    sols = f["sols"]
+    return SynthesizedMechanism(
+        mechanism=mech,
+        joint_angles=angles,
+        pose_residuals=np.array(resid),
+        equation_residual=float(max(q.residual for q in sols)),
+        condition=float(max(q.condition for q in sols)),
+        paths=tuple(sorted(f["paths"])),
+        certified=bool(cert is not None and cert.certified),
+        certificate=cert,
+        backward_error=float(max(q.backward_error for q in sols)),
+        length_scale=inst.L,
     )
 
 
@@ -410,7 +522,10 @@ def _parameter_solve(system, params: np.ndarray, seed: int, options: SolveOption
     """Track the stored sign-orbit representatives to the poses' parameters; with ``via``
     = (q, d) of a complex member, along the two legs start -> via -> target (when the
     first leg fails, its result is returned: its paths say so, and its solutions, at a
-    complex member, are not real)."""
+    complex member, are not real). The direct solve is :func:`_parameter_solve_batch`
+    of one instance."""
+    if via is None:
+        return _parameter_solve_batch(system, np.asarray(params)[None, :], seed, options)[0]
     from ..homotopy.parameter import solve_parameter
     from .precomputed import RotationFamilyPath, coefficient_interpolant, displacement_quaternions, load_start
 
@@ -418,23 +533,51 @@ def _parameter_solve(system, params: np.ndarray, seed: int, options: SolveOption
     x0 = start.solutions[start.representatives]
     q1, d1 = displacement_quaternions(params)
     q0, d0, p0 = start.q0, start.d0, start.parameters
-    if via is not None:
-        leg = RotationFamilyPath(q0, d0, via[0], via[1])
-        first = solve_parameter(
-            system, p0, x0, None, path=leg, groups=GROUPS, seed=seed, endgame=False, options=options,
-            coefficients_of_s=coefficient_interpolant(leg, system), symmetries=_orbit_symmetries(),
-        )
-        if not first.success:
-            return first
-        x0 = np.array([q.solution for q in first.paths])
-        q0, d0 = via
-        p0 = leg(np.zeros(1))[0][0]
+    leg = RotationFamilyPath(q0, d0, via[0], via[1])
+    first = solve_parameter(
+        system, p0, x0, None, path=leg, groups=GROUPS, seed=seed, endgame=False, options=options,
+        coefficients_of_s=coefficient_interpolant(leg, system), symmetries=_orbit_symmetries(),
+    )
+    if not first.success:
+        return first
+    x0 = np.array([q.solution for q in first.paths])
+    q0, d0 = via
+    p0 = leg(np.zeros(1))[0][0]
     path = RotationFamilyPath(q0, d0, q1, d1)
     return solve_parameter(
         system, p0, x0, params,
         path=path, groups=GROUPS, seed=seed, endgame=False, options=options,
         coefficients_of_s=coefficient_interpolant(path, system), symmetries=_orbit_symmetries(),
     )
+
+
+def _parameter_solve_batch(system, params: np.ndarray, seed: int, options: SolveOptions) -> list[Result]:
+    """The direct parameter homotopy for B instances at once (params (B, 24)): the stored
+    sign-orbit representatives tracked along the rotation-family path from the stored
+    member to each target (:func:`~synthesis.spatial2r.precomputed.coefficient_interpolant_batch`,
+    :func:`~synthesis.homotopy.parameter.solve_parameter_batch`). An instance whose
+    coefficient interpolant fails its check is tracked alone with direct evaluation."""
+    from ..homotopy.parameter import solve_parameter, solve_parameter_batch
+    from .precomputed import RotationFamilyPath, coefficient_interpolant_batch, displacement_quaternions, load_start
+
+    start = load_start()
+    x0 = start.solutions[start.representatives]
+    qd = [displacement_quaternions(p) for p in params]
+    q1 = np.array([q for q, _ in qd])
+    d1 = np.array([d for _, d in qd])
+    coefs, ok = coefficient_interpolant_batch(start.q0, start.d0, q1, d1, system)
+    out: list = [None] * len(params)
+    idx = np.nonzero(ok)[0]
+    if idx.size:
+        rs = solve_parameter_batch(system, x0, coefs.take(idx), params[idx], groups=GROUPS, seed=seed,
+                                   symmetries=_orbit_symmetries(), options=options)
+        for i, r in zip(idx, rs):
+            out[i] = r
+    for i in np.nonzero(~ok)[0]:
+        path = RotationFamilyPath(start.q0, start.d0, q1[i], d1[i])
+        out[i] = solve_parameter(system, start.parameters, x0, params[i], path=path, groups=GROUPS, seed=seed,
+                                 endgame=False, options=options, symmetries=_orbit_symmetries())
+    return out
 
 
 def _bad_paths(result: Result) -> tuple[int, ...]:
@@ -499,4 +642,4 @@ def two_r_system():
     return _SYSTEM
 
 
-__all__ = ["synthesize", "solver_parameters", "SynthesisResult", "SynthesizedMechanism", "two_r_system", "UNKNOWNS"]
+__all__ = ["synthesize", "synthesize_batch", "solver_parameters", "SynthesisResult", "SynthesizedMechanism", "two_r_system", "UNKNOWNS"]
