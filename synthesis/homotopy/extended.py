@@ -160,7 +160,11 @@ def _monomials_cdd(levels, n_monomials: int, x: tuple) -> tuple:
 class ExtendedEvaluator:
     """F(x; p) in complex double-double for a :class:`System` at one parameter point, or
     at one parameter point per row (``p`` of shape (N, n_p): then :meth:`residual` takes
-    the ``rows`` its points belong to)."""
+    the ``rows`` its points belong to; equal rows share their coefficients, computed once).
+
+    With the compiled kernel (:mod:`synthesis.homotopy.kernels`) the sums are done in C,
+    operation for operation as here (the same double-double algorithms in the same
+    order), so the results are the same to the last bit."""
 
     def __init__(self, system: System, p=None):
         c = system._compiled
@@ -169,14 +173,17 @@ class ExtendedEvaluator:
         self.exact_coefficients = True
         pm = getattr(system._coeff_fn, "__self__", None)
         K = system.n_terms
+        self.row_of = None
+        if p is not None and np.ndim(p) == 2:
+            P = np.asarray(p, dtype=complex)
+            first: dict[bytes, int] = {}
+            self.row_of = np.array([first.setdefault(r.tobytes(), len(first)) for r in P], dtype=np.int64)
+            p = P[np.unique(self.row_of, return_index=True)[1]]
         if system._coeff_fn is None:
             coef = cdd(system._const)
         elif isinstance(pm, PolynomialMap) and p is not None:
-            P = cdd(np.atleast_2d(np.asarray(p, dtype=complex)))
-            Mp = _monomials_cdd(pm.levels, pm.n_monomials, P)
-            a = cdd(pm._t_coef)
-            terms = cdd_mul(_take(Mp, pm._t_mono), tuple(v[None, :] for v in a))
-            coef = _padded_sums(terms, pm._starts, pm._t_mono.size, pm.n_outputs, pm._present)
+            coef = _dd_sums(pm.levels, pm.n_monomials, cdd(np.atleast_2d(np.asarray(p, dtype=complex))),
+                            pm._t_mono, cdd(pm._t_coef), pm._starts, pm.n_outputs, pm._present)
             if np.ndim(p) < 2:
                 coef = tuple(v[0] for v in coef)
         else:
@@ -191,22 +198,57 @@ class ExtendedEvaluator:
         """Whether the coefficients are given per row (one parameter point per point)."""
         return self.coef[0].ndim == 2
 
+    def _rows(self, rows):
+        if self.row_of is None:
+            return rows
+        return self.row_of if rows is None else self.row_of[rows]
+
     def coefficients_double(self, rows=None) -> np.ndarray:
         """The coefficients rounded to double, (K,) or, per row, (len(rows), K)."""
-        return self.coef_double if rows is None or not self.per_row else self.coef_double[rows]
+        if not self.per_row:
+            return self.coef_double
+        r = self._rows(rows)
+        return self.coef_double if r is None else self.coef_double[r]
 
     def residual(self, x: tuple, rows=None) -> tuple:
         """F at points x (complex double-double, each part (N, n)) -> (N, n_equations);
         with per-row coefficients, ``rows`` (N,) says whose coefficients each point takes
         (default: all rows, in order)."""
         c = self.c
-        M = _monomials_cdd(c.levels, c.n_monomials, x)
         if self.per_row:
-            coef = self.coef if rows is None else _take(self.coef, rows, axis=0)
+            r = self._rows(rows)
+            r = np.arange(x[0].shape[0]) if r is None else r
+            coef = self.coef
         else:
+            r = np.zeros(x[0].shape[0], dtype=np.int64)
             coef = tuple(v[None, :] for v in self.coef)
-        terms = cdd_mul(_take(M, c.term_mono), coef)
-        return _padded_sums(terms, c.eq_starts, c.term_mono.size, self.n_equations, np.arange(self.n_equations))
+        return _dd_sums(c.levels, c.n_monomials, x, c.term_mono, coef, c.eq_starts, self.n_equations,
+                        np.arange(self.n_equations), r)
+
+
+def _dd_sums(levels, n_monomials: int, x: tuple, term_mono, coef: tuple, starts, n_out: int, present, rows=None) -> tuple:
+    """sum_t coef[rows[i], t] x_i^{e_t} over consecutive groups of terms (group g: terms
+    starts[g] .. starts[g+1]-1, written to output present[g]; outputs not present are
+    zero), in complex double-double: the monomials along the monomial tree, one product
+    each, then the terms added in order to a zero sum. ``coef`` (R, T) per row, or (T,)
+    for all rows (``rows`` None)."""
+    from . import kernels
+
+    N = x[0].shape[0]
+    if rows is None:
+        coef = tuple(np.atleast_2d(v) for v in coef)
+        rows = np.zeros(N, dtype=np.int64)
+    if kernels.available():
+        out = kernels.dd_sums(levels, n_monomials, x, term_mono, coef, starts, rows)
+    else:
+        M = _monomials_cdd(levels, n_monomials, x)
+        terms = cdd_mul(_take(M, term_mono), _take(coef, rows, axis=0))
+        out = _padded_sums(terms, starts, term_mono.size, starts.size, np.arange(starts.size))
+    if starts.size == n_out:
+        return out
+    full = _empty((N, n_out))
+    _put(full, (..., present), out)
+    return full
 
 
 @dataclass(frozen=True)

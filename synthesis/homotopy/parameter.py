@@ -181,18 +181,19 @@ class ParameterHomotopy:
 
 
 @dataclass(frozen=True)
-class RationalCoefficients:
-    """Term coefficients along the paths of a batch of instances, as rational functions
-    of s: for instance b and term k,
+class RationalPaths:
+    """B paths in a space of k values (parameters or coefficients), each value a rational
+    function of the path parameter s: for path b and value j,
 
-        c_k(s) = N_bk(s) / D_{b, u_k}(s)^e,
+        p_bj(s) = N_bj(s) / D_{b, u_j}(s)^e,
 
-    ``numerator`` (B, m + 1, K) and ``denominator`` (B, r + 1, G) hold the polynomial
-    coefficients by increasing power of s, ``uses`` (K,) the denominator of each term
-    and ``power`` the exponent e. Called with s (P,) and the instance of each path,
-    ``member`` (P,), it returns (c, dc/ds), both (P, K), by Horner's rule (the
-    derivative with it: p' <- p' s + p, p <- p s + a_j); every operation is row by
-    row, so a path's coefficients do not depend on the other rows.
+    ``numerator`` (B, m + 1, k) and ``denominator`` (B, r + 1, G) hold the polynomial
+    coefficients by increasing power of s, ``uses`` (k,) the denominator of each value
+    and ``power`` the exponent e. Called with s (P,) and the path of each row,
+    ``member`` (P,), it returns (p, dp/ds), both (P, k), by Horner's rule (the
+    derivative with it: q' <- q' s + q, q <- q s + a_j) and the quotient rule
+    d(N / D^e) = (N' - e N D' / D) / D^e; every operation is row by row, so a row's
+    values do not depend on the other rows.
     """
 
     numerator: np.ndarray
@@ -204,10 +205,10 @@ class RationalCoefficients:
     def n_members(self) -> int:
         return int(self.numerator.shape[0])
 
-    def take(self, members) -> "RationalCoefficients":
-        """The paths of some of the instances."""
+    def take(self, members) -> "RationalPaths":
+        """Some of the paths."""
         members = np.asarray(members)
-        return RationalCoefficients(self.numerator[members], self.denominator[members], self.uses, self.power)
+        return RationalPaths(self.numerator[members], self.denominator[members], self.uses, self.power)
 
     @staticmethod
     def _horner(a: np.ndarray, member: np.ndarray, s: np.ndarray):
@@ -227,49 +228,80 @@ class RationalCoefficients:
         den, dden = self._horner(self.denominator, member, s)
         inv = (1.0 / den)[:, self.uses]
         e = self.power
-        w = inv**e
-        c = num * w
-        dc = (dnum - e * num * dden[:, self.uses] * inv) * w
-        return c, dc
+        w = inv if e == 1 else inv**e
+        return num * w, (dnum - e * num * dden[:, self.uses] * inv) * w
 
 
 @dataclass(frozen=True)
 class BatchParameterHomotopy:
     """H(X, s) = F(X; p_b(s)) for many instances b of one family at once, on the same
-    random patches: path i belongs to instance ``member[i]``, and its term coefficients
-    along its path are ``coefficients(s, member)`` (:class:`RationalCoefficients`).
+    random patches: path i belongs to instance ``member[i]``, whose parameters move along
+    ``path`` (:class:`RationalPaths`, s = 1 the start, s = 0 the target).
 
     The interface of :class:`ParameterHomotopy` (``evaluate``, ``lift``), plus
-    :meth:`subset`, the homotopy of some of the rows (the tracker calls it for the
-    active paths, :func:`~synthesis.homotopy.tracker.restrict`).
+    :meth:`subset`, the homotopy of some of the rows (the tracker calls it for the active
+    paths, :func:`~synthesis.homotopy.tracker.restrict`), and :meth:`linearized`, the
+    evaluation and the linear solve of a predictor stage or Newton iteration in one call
+    (compiled, :mod:`synthesis.homotopy.kernels`, when the extension is built).
     """
 
     system: System
     patches: np.ndarray
-    coefficients: Callable
+    path: RationalPaths
     member: np.ndarray
-    q: tuple | None = None
+    shared: dict | None = None  # tangent basis and kernel plan, built once for all subsets
 
-    def _q(self):
-        if self.q is None:
+    def _shared(self) -> dict:
+        if self.shared is None:
+            from . import kernels
+            from .system import PolynomialMap
+
             Q = patch_tangent_basis(self.patches, self.system.n_equations)
-            object.__setattr__(self, "q", (Q, np.ascontiguousarray(Q.T)))
-        return self.q
+            pm = getattr(self.system._coeff_fn, "__self__", None)
+            plan = kernels.make_plan(self.system, pm, Q, self.path) if isinstance(pm, PolynomialMap) else None
+            object.__setattr__(self, "shared", {"Q": Q, "QT": np.ascontiguousarray(Q.T), "plan": plan})
+        return self.shared
 
     def subset(self, idx: np.ndarray) -> "BatchParameterHomotopy":
-        return BatchParameterHomotopy(self.system, self.patches, self.coefficients, self.member[idx], self._q())
+        return BatchParameterHomotopy(self.system, self.patches, self.path, self.member[idx], self._shared())
 
     def evaluate(self, X: np.ndarray, s: np.ndarray, need_t: bool = True, need_h: bool = True):
-        Q, _ = self._q()
+        Q = self._shared()["Q"]
         S = self.system
-        coef, dcoef = self.coefficients(np.asarray(s, dtype=complex), self.member)
+        p, dp = self.path(np.asarray(s, dtype=complex), self.member)
+        if need_t:
+            coef, dcoef = S.coefficients_and_derivative(p, dp)
+        else:
+            coef, dcoef = S.coefficients(p), None
         M = S.monomials(X)
         H = S.evaluate_terms(X, coef, M) if need_h else None
         Hs = S.evaluate_terms(X, dcoef, M) if need_t else None
         return H, S.jacobian_terms(X, coef, M) @ Q, Hs
 
+    def linearized(self, X: np.ndarray, s: np.ndarray, ds: np.ndarray | None, newton: bool):
+        """One evaluation and linear solve at the rows (X, s): with ``newton``, the Newton
+        correction dX = -Q (H_X Q)^-1 H and, when ``ds`` (ds/dτ) is given, the velocity
+        v = -Q (H_X Q)^-1 H_s ds; without, the velocity only. Returns (dx, v, ok)."""
+        from .tracker import solve_batch
+
+        sh = self._shared()
+        want_v = ds is not None
+        if sh["plan"] is not None:
+            from .kernels import linearized_solve
+
+            return linearized_solve(sh["plan"], X, s, ds, self.member, self.path, newton, want_v)
+        H, A, Hs = self.evaluate(X, s, need_t=want_v or not newton, need_h=newton)
+        if newton:
+            rhs = np.stack([-H, -Hs * ds[:, None]], axis=2) if want_v else -H[..., None]
+        else:
+            rhs = (-Hs * ds[:, None])[..., None]
+        y, ok = solve_batch(A, rhs)
+        if newton:
+            return self.lift(y[:, :, 0]), (self.lift(y[:, :, 1]) if want_v else None), ok
+        return None, self.lift(y[:, :, 0]), ok
+
     def lift(self, y: np.ndarray) -> np.ndarray:
-        return y @ self._q()[1]
+        return y @ self._shared()["QT"]
 
 
 def _start_points(system: System, start_solutions) -> np.ndarray:
@@ -375,7 +407,7 @@ def solve_parameter(
 def solve_parameter_batch(
     system: System,
     start_solutions: np.ndarray,
-    coefficients: RationalCoefficients,
+    paths: RationalPaths,
     target_parameters: np.ndarray,
     *,
     groups=None,
@@ -383,10 +415,11 @@ def solve_parameter_batch(
     symmetries: Sequence[Callable[[np.ndarray], np.ndarray]] = (),
     options: SolveOptions = SolveOptions(),
 ) -> list[Result]:
-    """:func:`solve_parameter` (``endgame=False``, coefficients along the path given) for
-    B instances of one family at once: the S start solutions are tracked to each of the
-    B targets (``target_parameters`` (B, n_p); ``coefficients`` the term coefficients
-    along the B paths), all S B paths in one loop (:func:`~synthesis.homotopy.solve.run_paths_batch`).
+    """:func:`solve_parameter` (``endgame=False``) for B instances of one family at once:
+    the S start solutions are tracked along the B parameter paths ``paths``
+    (:class:`RationalPaths`, s = 1 the start, s = 0 the target) to the B targets
+    (``target_parameters`` (B, n_p), p_b(0), used to classify the endpoints), all S B
+    paths in one loop (:func:`~synthesis.homotopy.solve.run_paths_batch`).
 
     Returns one :class:`Result` per instance, equal to what :func:`solve_parameter` with
     the same ``seed`` (patches) and that instance's coefficients gives; ``elapsed_s`` and
@@ -398,14 +431,14 @@ def solve_parameter_batch(
     x0 = _start_points(system, start_solutions)
     P1 = np.atleast_2d(np.asarray(target_parameters, dtype=complex))
     B = P1.shape[0]
-    if coefficients.n_members != B:
-        raise SolverError(f"{coefficients.n_members} coefficient paths for {B} targets; give one path per target")
+    if paths.n_members != B:
+        raise SolverError(f"{paths.n_members} parameter paths for {B} targets; give one path per target")
     gidx = _resolve_groups(system, groups)
     n = system.n_variables
     patches = _random_patches(gidx, n, seed)
     Ns = x0.shape[0]
     member = np.repeat(np.arange(B), Ns)
-    hom = BatchParameterHomotopy(system.homogenize(gidx), patches, coefficients, member)
+    hom = BatchParameterHomotopy(system.homogenize(gidx), patches, paths, member)
     S = np.tile(_homogeneous_start(x0, gidx, patches, n), (B, 1))
     t_setup = time.perf_counter()
     out = run_paths_batch(system, P1[member], hom, S, gidx, options, [Ns] * B, symmetries=symmetries)
@@ -527,5 +560,5 @@ def monodromy(
     )
 
 
-__all__ = ["ParameterHomotopy", "BatchParameterHomotopy", "RationalCoefficients", "linear_path", "solve_parameter",
+__all__ = ["ParameterHomotopy", "BatchParameterHomotopy", "RationalPaths", "linear_path", "solve_parameter",
            "solve_parameter_batch", "monodromy", "MonodromyResult"]

@@ -467,8 +467,14 @@ def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions, index
         pf = p[fin] if per_path else p
         nt = newton_test(system, affine[fin], pf, iterations=o.newton_iterations, step_tol=o.newton_step_tol,
                          contraction=o.newton_contraction)
-        xg, resg, cng = refine(system, affine[fin], pf, o.refine_iterations)
-        beg = backward_error(system, xg, pf)
+        # the double-precision refinement decides only the endpoints the test did not pass
+        xg = np.full((fin.size, n), np.nan + 0j)
+        resg, cng, beg = (np.full(fin.size, np.nan) for _ in range(3))
+        rest = np.nonzero(~nt.converged)[0]
+        if rest.size:
+            pr = pf[rest] if per_path else pf
+            xg[rest], resg[rest], cng[rest] = refine(system, affine[fin[rest]], pr, o.refine_iterations)
+            beg[rest] = backward_error(system, xg[rest], pr)
         for j, i in enumerate(fin):
             note = msgs[i] + "; " if msgs[i] else ""
             if nt.converged[j]:

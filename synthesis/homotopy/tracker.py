@@ -128,6 +128,10 @@ def _norm(v: np.ndarray) -> np.ndarray:
 
 def velocity(hom, X, tau, r, pm):
     """dX/dτ at the points X for the curve ``pm``; returns (v, ok)."""
+    lin = getattr(hom, "linearized", None)
+    if lin is not None:  # evaluation and solve in one call
+        _, v, ok = lin(X, pm.s(tau, r), pm.ds(tau, r), newton=False)
+        return v, ok
     _, A, Hs = hom.evaluate(X, pm.s(tau, r), need_h=False)
     y, ok = solve_batch(A, (-Hs * pm.ds(tau, r)[:, None])[..., None])
     return hom.lift(y[..., 0]), ok
@@ -161,13 +165,19 @@ def newton(hom, X, s, tol, max_iter, ds=None, kappa=None):
     for k in range(max_iter):
         if live.size == 0:
             break
-        H, A, Hs = (hom if live.size == N else restrict(hom, live)).evaluate(X[live], s[live], need_t=want_v)
-        if want_v:
-            rhs = np.stack([-H, -Hs * ds[live][:, None]], axis=2)
+        h = hom if live.size == N else restrict(hom, live)
+        lin = getattr(h, "linearized", None)
+        if lin is not None:  # evaluation and solve in one call
+            dx, vk, ok = lin(X[live], s[live], ds[live] if want_v else None, newton=True)
         else:
-            rhs = -H[..., None]
-        sol, ok = solve_batch(A, rhs)
-        dx = hom.lift(sol[:, :, 0])
+            H, A, Hs = h.evaluate(X[live], s[live], need_t=want_v)
+            if want_v:
+                rhs = np.stack([-H, -Hs * ds[live][:, None]], axis=2)
+            else:
+                rhs = -H[..., None]
+            sol, ok = solve_batch(A, rhs)
+            dx = hom.lift(sol[:, :, 0])
+            vk = hom.lift(sol[:, :, 1]) if want_v else None
         dn = np.where(ok, _norm(dx) / (1.0 + _norm(X[live])), np.inf)
         X[live[ok]] += dx[ok]
         iters[live] += 1
@@ -189,7 +199,7 @@ def newton(hom, X, s, tol, max_iter, ds=None, kappa=None):
         prev[live] = dn
         done = ok & (left < tol) & contracting
         if want_v:
-            v[live[done]] = hom.lift(sol[done, :, 1])
+            v[live[done]] = vk[done]
         conv[live[done]] = True
         live = live[~done & ok & contracting]
     return X, conv, iters, first, v

@@ -234,76 +234,42 @@ def _coefficient_groups(pm) -> np.ndarray | None:
     return uses
 
 
-def family_points(q: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """The parameters (..., 24) of members (q (..., 2, 4), d (..., 2, 3)) of the family,
-    complex allowed: R_1j = R(q_j) (eq. (1)), d_1j."""
-    q = np.asarray(q)
-    d = np.asarray(d)
-    R = rotation_from_quaternion(q)  # (..., 2, 3, 3)
-    lead = q.shape[:-2]
-    out = np.empty(lead + (24,), dtype=np.result_type(q.dtype, d.dtype, float))
-    out[..., 0:9] = R[..., 0, :, :].reshape(lead + (9,))
-    out[..., 9:12] = d[..., 0, :]
-    out[..., 12:21] = R[..., 1, :, :].reshape(lead + (9,))
-    out[..., 21:24] = d[..., 1, :]
-    return out
+def rotation_paths(q0, d0, q1, d1):
+    """The parameters along B rotation-family paths at once, exactly, as rational
+    functions of s (:class:`~synthesis.homotopy.parameter.RationalPaths`): from the
+    member (q0, d0) at s = 1 to the members (q1 (B, 2, 4), d1 (B, 2, 3)) at s = 0,
 
+        q_j(s) = q1_j + s dq_j,   R_1j(s) = M(q_j(s)) / n_j(s),   d_1j(s) = d1_j + s dd_j,
 
-def coefficient_interpolant_batch(q0, d0, q1, d1, system, degree: int = 6, check_tol: float = 1e-9):
-    """:func:`coefficient_interpolant` for B paths at once, from the member (q0, d0) to the
-    members (q1 (B, 2, 4), d1 (B, 2, 3)): the term coefficients along path b are
+    with dq = q0 - q1, dd = d0 - d1, n_j = q_j . q_j and M_ab(q) = q^T T_ab q, so that
+    the numerator of R_1j is q1^T T q1 + 2 s q1^T T dq + s^2 dq^T T dq (T symmetric) and
+    its denominator n_j(s) = q1.q1 + 2 s q1.dq + s^2 dq.dq; d_1j has denominator 1.
+    The same parameters as :class:`RotationFamilyPath` (the parameter vector is laid out
+    as in :func:`family_point`)."""
+    from ..homotopy.parameter import RationalPaths
 
-        c_k(s) = N_bk(s) / n_{b, u_k}(s)^2,   n_j(s) = q_j(s) . q_j(s),
-
-    with N_bk of degree <= 6 recovered by interpolation at seven Chebyshev points (the
-    inverse Vandermonde matrix applied row by row, so a path's coefficients do not depend
-    on the other paths of the batch) and checked at three other points. Returns
-    (:class:`~synthesis.homotopy.parameter.RationalCoefficients`, ok (B,)): ``ok`` False
-    where the check failed (such a path must be evaluated directly).
-    """
-    from ..homotopy.parameter import RationalCoefficients
-    from ..homotopy.system import PolynomialMap
-
-    pm = getattr(system._coeff_fn, "__self__", None)
-    uses = _coefficient_groups(pm) if isinstance(pm, PolynomialMap) else None
     q1 = np.asarray(q1, dtype=complex)
     d1 = np.asarray(d1, dtype=complex)
     B = q1.shape[0]
-    if uses is None:
-        return None, np.zeros(B, dtype=bool)
-    q0 = np.asarray(q0, dtype=complex)[None]
-    d0 = np.asarray(d0, dtype=complex)[None]
-    dq = q0 - q1  # (B, 2, 4)
-    dd = d0 - d1
-    na = np.sum(q1 * q1, axis=-1)  # n_j(s) = na + nb s + nc s^2, (B, 2)
-    nb = 2 * np.sum(q1 * dq, axis=-1)
-    nc = np.sum(dq * dq, axis=-1)
-    den = np.zeros((B, 3, 3), dtype=complex)  # (member, power of s, group)
+    dq = np.asarray(q0, dtype=complex)[None] - q1  # (B, 2, 4)
+    dd = np.asarray(d0, dtype=complex)[None] - d1
+    num = np.zeros((B, 3, 24), dtype=complex)
+    den = np.zeros((B, 3, 3), dtype=complex)  # (path, power of s, denominator: 1, n_2, n_3)
     den[:, 0, 0] = 1.0
-    den[:, 0, 1:], den[:, 1, 1:], den[:, 2, 1:] = na, nb, nc
-
-    def at(s):  # parameters of every path at the points s (k,): (B, k, 24)
-        s = np.asarray(s, dtype=complex)[None, :, None, None]
-        return family_points(q1[:, None] + s * dq[:, None], d1[:, None] + s * dd[:, None])
-
-    nodes = 0.5 - 0.5 * np.cos((2 * np.arange(degree + 1) + 1) * np.pi / (2 * degree + 2))
-    k = nodes.size
-    c_nodes = system.coefficients(at(nodes).reshape(B * k, 24)).reshape(B, k, -1)
-    n_nodes = np.ones((B, k, 3), dtype=complex)
-    n_nodes[:, :, 1:] = na[:, None] + nodes[None, :, None] * (nb[:, None] + nc[:, None] * nodes[None, :, None])
-    num = c_nodes * n_nodes[:, :, uses] ** 2
-    Vinv = np.linalg.inv(np.vander(nodes, degree + 1, increasing=True))
-    A = np.zeros((B, degree + 1, num.shape[2]), dtype=complex)
-    for j in range(degree + 1):
-        for i in range(k):
-            A[:, j] += Vinv[j, i] * num[:, i]
-    coefs = RationalCoefficients(A, den, uses, 2)
-    s_check = np.array([0.3141592653589793, 0.0, 1.0])
-    exact = system.coefficients(at(s_check).reshape(B * 3, 24)).reshape(B, 3, -1)
-    got, _ = coefs(np.tile(s_check, B).astype(complex), np.repeat(np.arange(B), 3))
-    err = np.max(np.abs(got.reshape(B, 3, -1) - exact), axis=(1, 2))
-    ok = err <= check_tol * (1.0 + np.max(np.abs(exact), axis=(1, 2)))
-    return coefs, ok
+    for j, (r0, t0) in enumerate(((0, 9), (12, 21))):
+        a, b = q1[:, j], dq[:, j]
+        for k, M in enumerate((np.einsum("xyij,bi,bj->bxy", _T, a, a),
+                               2.0 * np.einsum("xyij,bi,bj->bxy", _T, a, b),
+                               np.einsum("xyij,bi,bj->bxy", _T, b, b))):
+            num[:, k, r0:r0 + 9] = M.reshape(B, 9)
+        num[:, 0, t0:t0 + 3] = d1[:, j]
+        num[:, 1, t0:t0 + 3] = dd[:, j]
+        den[:, 0, 1 + j] = np.sum(a * a, axis=-1)
+        den[:, 1, 1 + j] = 2.0 * np.sum(a * b, axis=-1)
+        den[:, 2, 1 + j] = np.sum(b * b, axis=-1)
+    uses = np.zeros(24, dtype=np.int64)
+    uses[0:9], uses[12:21] = 1, 2
+    return RationalPaths(num, den, uses, 1)
 
 
 def family_point(q: np.ndarray, d: np.ndarray) -> np.ndarray:
@@ -425,8 +391,7 @@ __all__ = [
     "family_point",
     "random_member",
     "coefficient_interpolant",
-    "coefficient_interpolant_batch",
-    "family_points",
+    "rotation_paths",
 ]
 
 

@@ -554,30 +554,17 @@ def _parameter_solve(system, params: np.ndarray, seed: int, options: SolveOption
 def _parameter_solve_batch(system, params: np.ndarray, seed: int, options: SolveOptions) -> list[Result]:
     """The direct parameter homotopy for B instances at once (params (B, 24)): the stored
     sign-orbit representatives tracked along the rotation-family path from the stored
-    member to each target (:func:`~synthesis.spatial2r.precomputed.coefficient_interpolant_batch`,
-    :func:`~synthesis.homotopy.parameter.solve_parameter_batch`). An instance whose
-    coefficient interpolant fails its check is tracked alone with direct evaluation."""
-    from ..homotopy.parameter import solve_parameter, solve_parameter_batch
-    from .precomputed import RotationFamilyPath, coefficient_interpolant_batch, displacement_quaternions, load_start
+    member to each target (:func:`~synthesis.spatial2r.precomputed.rotation_paths`,
+    :func:`~synthesis.homotopy.parameter.solve_parameter_batch`)."""
+    from ..homotopy.parameter import solve_parameter_batch
+    from .precomputed import displacement_quaternions, load_start, rotation_paths
 
     start = load_start()
     x0 = start.solutions[start.representatives]
     qd = [displacement_quaternions(p) for p in params]
-    q1 = np.array([q for q, _ in qd])
-    d1 = np.array([d for _, d in qd])
-    coefs, ok = coefficient_interpolant_batch(start.q0, start.d0, q1, d1, system)
-    out: list = [None] * len(params)
-    idx = np.nonzero(ok)[0]
-    if idx.size:
-        rs = solve_parameter_batch(system, x0, coefs.take(idx), params[idx], groups=GROUPS, seed=seed,
-                                   symmetries=_orbit_symmetries(), options=options)
-        for i, r in zip(idx, rs):
-            out[i] = r
-    for i in np.nonzero(~ok)[0]:
-        path = RotationFamilyPath(start.q0, start.d0, q1[i], d1[i])
-        out[i] = solve_parameter(system, start.parameters, x0, params[i], path=path, groups=GROUPS, seed=seed,
-                                 endgame=False, options=options, symmetries=_orbit_symmetries())
-    return out
+    paths = rotation_paths(start.q0, start.d0, np.array([q for q, _ in qd]), np.array([d for _, d in qd]))
+    return solve_parameter_batch(system, x0, paths, params, groups=GROUPS, seed=seed,
+                                 symmetries=_orbit_symmetries(), options=options)
 
 
 def _bad_paths(result: Result) -> tuple[int, ...]:

@@ -1,0 +1,26 @@
+"""Build of the compiled inner loop (synthesis/homotopy/_kernels.c); the rest of the
+project's metadata is in pyproject.toml. The extension is optional: without a C
+compiler the package installs and runs on its numpy formulas."""
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+
+class OptionalBuildExt(build_ext):
+    def run(self):
+        try:
+            super().run()
+        except Exception as exc:  # pragma: no cover - no compiler
+            print(f"synthesis: the compiled kernel was not built ({exc}); the numpy formulas will be used")
+
+    def build_extension(self, ext):
+        try:
+            super().build_extension(ext)
+        except Exception as exc:  # pragma: no cover - no compiler
+            print(f"synthesis: the compiled kernel was not built ({exc}); the numpy formulas will be used")
+
+
+setup(
+    ext_modules=[Extension("synthesis.homotopy._kernels", ["synthesis/homotopy/_kernels.c"],
+                           extra_compile_args=["-O3", "-fcx-fortran-rules"])],
+    cmdclass={"build_ext": OptionalBuildExt},
+)
