@@ -283,6 +283,8 @@ def _cmd_sweep(args) -> int:
         spec = replace(spec, n=args.n)
     if args.seed is not None:
         spec = replace(spec, seed=args.seed)
+    if args.no_tune:
+        spec = replace(spec, tune=False)
     if args.workers < 1:
         raise InputError(f"--workers {args.workers}: give at least 1 worker process")
     if args.workers == 1:
@@ -315,6 +317,7 @@ def _add_sweep_parser(sub) -> None:
     p.add_argument("--out", metavar="DIR", required=True, help="output directory")
     p.add_argument("--seed", type=int, default=None, help="sampler seed (overrides the file)")
     p.add_argument("--workers", type=int, default=1, metavar="K", help="worker processes (default 1: in this process)")
+    p.add_argument("--no-tune", action="store_true", help="evaluate the linear-law motion without tuning it (overrides the file)")
     p.add_argument("--top", type=int, default=10, metavar="K", help="rows of the ranked table to print")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)

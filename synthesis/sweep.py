@@ -230,17 +230,34 @@ def evaluate_sample(task: tuple) -> list[dict]:
     """The rows of one sample: ``task = (index, offsets, spec)``. A plain function of
     plain data, so that it runs in a worker process or on a Dask cluster."""
     index, offsets, spec = task
-    from .errors import SynthesisError
-    from .spatial2r import synthesize
+    return evaluate_chunk(([index], np.atleast_2d(offsets), spec))
 
-    poses = perturbed_poses(spec, offsets)
+
+def evaluate_chunk(task: tuple) -> list[dict]:
+    """The rows of a chunk of samples, in order: ``task = (indices, offsets (k, d), spec)``.
+    The k pose triples are solved in one batch (:func:`~synthesis.spatial2r.synthesize_batch`,
+    the same content as one :func:`~synthesis.spatial2r.synthesize` call per triple), so
+    the rows do not depend on how the samples were cut into chunks."""
+    indices, offsets, spec = task
+    from .spatial2r import synthesize_batch
+
+    poses = [perturbed_poses(spec, o) for o in offsets]
+    results = synthesize_batch(poses, seed=0, errors="return")
+    rows: list[dict] = []
+    for index, o, r in zip(indices, offsets, results):
+        rows += _sample_rows(index, o, spec, r)
+    return rows
+
+
+def _sample_rows(index, offsets, spec: SweepSpec, r) -> list[dict]:
+    """The rows of one sample from its synthesis result (or the error that refused it)."""
+    from .errors import SynthesisError
+
     base = {"sample": int(index)}
     for (k, name, _, _), v in zip(spec.dimensions, offsets):
         base[f"{spec.names[k]}_{name}"] = float(v)
-    try:
-        r = synthesize(poses, seed=0)
-    except SynthesisError as exc:
-        return [dict(base, mechanism=0, feasible=False, min_margin=-float("inf"), error=str(exc))]
+    if isinstance(r, SynthesisError):
+        return [dict(base, mechanism=0, feasible=False, min_margin=-float("inf"), error=str(r))]
     rows = []
     if not r.mechanisms:
         return [dict(base, mechanism=0, feasible=False, min_margin=-float("inf"), error="no real mechanism")]
@@ -293,34 +310,67 @@ def evaluate_sample(task: tuple) -> list[dict]:
     return rows
 
 
-def sweep(spec: SweepSpec, *, executor=None, progress: bool = True):
+def sweep(spec: SweepSpec, *, executor=None, progress: bool = True, chunk_size: int | None = None):
     """Run the sweep and return a ``pandas.DataFrame`` ranked by ``min_margin``.
 
     ``executor``: any object with ``submit(fn, arg)`` returning futures with
     ``result()`` — ``concurrent.futures`` executors and a Dask ``distributed.Client``
-    both qualify; None runs in this process. Results are gathered in sample order, so
-    the table does not depend on where the samples ran.
+    both qualify; None runs in this process. The samples are solved in chunks, one
+    batch each (:func:`evaluate_chunk`, one task per chunk); ``chunk_size`` defaults to
+    :func:`auto_chunk_size` (about four chunks per worker). Results are gathered in
+    sample order and a sample's rows do not depend on its chunk, so the table does not
+    depend on where, or in which chunks, the samples ran. The progress bar (tqdm)
+    counts samples.
     """
     import pandas as pd
 
     offs = samples(spec)
-    tasks = [(i, offs[i], spec) for i in range(spec.n)]
+    size = chunk_size or auto_chunk_size(spec.n, _workers(executor))
+    if size < 1:
+        raise DesignError(f"sweep: chunk_size = {size!r} must be a positive number of samples")
+    tasks = [(list(range(a, min(a + size, spec.n))), offs[a:a + size], spec) for a in range(0, spec.n, size)]
     bar = _bar(spec.n, progress)
     rows: list[dict] = []
     if executor is None:
         for t in tasks:
-            rows += evaluate_sample(t)
-            bar.update(1)
+            rows += evaluate_chunk(t)
+            bar.update(len(t[0]))
     else:
-        futures = [executor.submit(evaluate_sample, t) for t in tasks]
-        for f in futures:
+        futures = [executor.submit(evaluate_chunk, t) for t in tasks]
+        for t, f in zip(tasks, futures):
             rows += f.result()
-            bar.update(1)
+            bar.update(len(t[0]))
     bar.close()
     df = pd.DataFrame(rows)
     df = df.sort_values(["min_margin", "sample", "mechanism"], ascending=[False, True, True], kind="mergesort")
     df.insert(0, "rank", np.arange(1, len(df) + 1))
     return df.reset_index(drop=True)
+
+
+def auto_chunk_size(n: int, workers: int) -> int:
+    """Samples per batch: about four chunks per worker (the last chunks balance the load,
+    and the bar moves), at least 8 samples (a batch amortises the solver's per-call
+    work) and at most 1024 (memory)."""
+    return int(min(1024, max(8, math.ceil(n / (4 * max(1, workers))))))
+
+
+def _workers(executor) -> int:
+    """How many workers an executor runs (1 for none; ``concurrent.futures`` pools and a
+    Dask ``distributed.Client`` are asked, others count as the machine's cores)."""
+    import os
+
+    if executor is None:
+        return 1
+    for attr in ("_max_workers",):
+        if isinstance(getattr(executor, attr, None), int):
+            return int(getattr(executor, attr))
+    info = getattr(executor, "nthreads", None)
+    if callable(info):
+        try:
+            return max(1, sum(info().values()))
+        except Exception:  # noqa: BLE001 - a client that cannot say
+            pass
+    return os.cpu_count() or 1
 
 
 class _NoBar:
@@ -356,4 +406,4 @@ def write_table(df, out_dir: str | Path) -> tuple[Path, Path]:
     return paths[0], paths[1]
 
 
-__all__ = ["SweepSpec", "read_sweep", "samples", "perturbed_poses", "evaluate_sample", "sweep", "write_table", "OFFSETS", "CONSTRAINTS"]
+__all__ = ["SweepSpec", "read_sweep", "samples", "perturbed_poses", "evaluate_sample", "evaluate_chunk", "auto_chunk_size", "sweep", "write_table", "OFFSETS", "CONSTRAINTS"]

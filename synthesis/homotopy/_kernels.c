@@ -157,51 +157,31 @@ fail:
     return NULL;
 }
 
-static inline double cabs1(cplx z) { return fabs(creal(z)) + fabs(cimag(z)); }
-
-/* solve A y = B in place (A n x n row-major, B n x k row-major); 0 when singular */
-static int lu_solve(cplx *A, cplx *B, Py_ssize_t n, Py_ssize_t k) {
-    for (Py_ssize_t j = 0; j < n; j++) {
-        Py_ssize_t piv = j;
-        double best = cabs1(A[j * n + j]);
-        for (Py_ssize_t i = j + 1; i < n; i++) {
-            double a = cabs1(A[i * n + j]);
-            if (a > best) {
-                best = a;
-                piv = i;
-            }
-        }
-        if (!(best > 0.0) || !isfinite(best)) return 0;
-        if (piv != j) {
-            for (Py_ssize_t c = 0; c < n; c++) {
-                cplx t = A[j * n + c];
-                A[j * n + c] = A[piv * n + c];
-                A[piv * n + c] = t;
-            }
-            for (Py_ssize_t c = 0; c < k; c++) {
-                cplx t = B[j * k + c];
-                B[j * k + c] = B[piv * k + c];
-                B[piv * k + c] = t;
-            }
-        }
-        cplx inv = 1.0 / A[j * n + j];
-        for (Py_ssize_t i = j + 1; i < n; i++) {
-            cplx f = A[i * n + j] * inv;
-            if (f == 0.0) continue;
-            for (Py_ssize_t c = j + 1; c < n; c++) A[i * n + c] -= f * A[j * n + c];
-            for (Py_ssize_t c = 0; c < k; c++) B[i * k + c] -= f * B[j * k + c];
-        }
-    }
-    for (Py_ssize_t j = n - 1; j >= 0; j--) {
-        cplx inv = 1.0 / A[j * n + j];
-        for (Py_ssize_t c = 0; c < k; c++) {
-            cplx acc = B[j * k + c];
-            for (Py_ssize_t i = j + 1; i < n; i++) acc -= A[j * n + i] * B[i * k + c];
-            B[j * k + c] = acc * inv;
-        }
-    }
-    return 1;
+#define LANES 4
+typedef double v4 __attribute__((vector_size(8 * LANES)));
+typedef struct {
+    v4 r, i;
+} cv;
+static inline cv cv_zero(void) { return (cv){{0.0}, {0.0}}; }
+static inline cv cv_one(void) {
+    cv z = cv_zero();
+    for (int l = 0; l < LANES; l++) z.r[l] = 1.0;
+    return z;
 }
+static inline cv cv_add(cv a, cv b) { return (cv){a.r + b.r, a.i + b.i}; }
+static inline cv cv_sub(cv a, cv b) { return (cv){a.r - b.r, a.i - b.i}; }
+/* (ar + i ai)(br + i bi) = (ar br - ai bi) + i (ar bi + ai br): C's product under -fcx-fortran-rules */
+static inline cv cv_mul(cv a, cv b) { return (cv){a.r * b.r - a.i * b.i, a.r * b.i + a.i * b.r}; }
+static inline cv cv_scale(cv a, double f) { return (cv){a.r * f, a.i * f}; }
+static inline cv cv_gather(const cplx *const *base, Py_ssize_t off) {
+    cv z;
+    for (int l = 0; l < LANES; l++) {
+        z.r[l] = creal(base[l][off]);
+        z.i[l] = cimag(base[l][off]);
+    }
+    return z;
+}
+
 
 typedef struct {
     Py_buffer b;
@@ -217,6 +197,238 @@ static int get(PyObject *o, Buf *b, Py_ssize_t itemsize, int writable, const cha
         return -1;
     }
     return 0;
+}
+
+/* Gaussian elimination with partial pivoting (largest |re| + |im|, the first such row, as LAPACK's
+ * izamax) on every lane at once: A (n x n) y = B (n x k), row-major, lanes elementwise; each lane
+ * swaps its own rows. ok[l] is cleared where a pivot is zero or not finite. */
+static inline void lu_solve_lanes(cv *A, cv *B, Py_ssize_t n, Py_ssize_t k, int *ok) {
+    for (Py_ssize_t j = 0; j < n; j++) {
+        cv inv;
+        for (int l = 0; l < LANES; l++) {
+            Py_ssize_t piv = j;
+            double best = fabs(A[j * n + j].r[l]) + fabs(A[j * n + j].i[l]);
+            for (Py_ssize_t i = j + 1; i < n; i++) {
+                double v = fabs(A[i * n + j].r[l]) + fabs(A[i * n + j].i[l]);
+                if (v > best) {
+                    best = v;
+                    piv = i;
+                }
+            }
+            if (!(best > 0.0) || !isfinite(best)) ok[l] = 0;
+            if (piv != j) {
+                for (Py_ssize_t c = 0; c < n; c++) {
+                    double tr = A[j * n + c].r[l], ti = A[j * n + c].i[l];
+                    A[j * n + c].r[l] = A[piv * n + c].r[l];
+                    A[j * n + c].i[l] = A[piv * n + c].i[l];
+                    A[piv * n + c].r[l] = tr;
+                    A[piv * n + c].i[l] = ti;
+                }
+                for (Py_ssize_t c = 0; c < k; c++) {
+                    double tr = B[j * k + c].r[l], ti = B[j * k + c].i[l];
+                    B[j * k + c].r[l] = B[piv * k + c].r[l];
+                    B[j * k + c].i[l] = B[piv * k + c].i[l];
+                    B[piv * k + c].r[l] = tr;
+                    B[piv * k + c].i[l] = ti;
+                }
+            }
+            cplx z = 1.0 / (A[j * n + j].r[l] + I * A[j * n + j].i[l]);
+            inv.r[l] = creal(z);
+            inv.i[l] = cimag(z);
+        }
+        for (Py_ssize_t i = j + 1; i < n; i++) {
+            cv f = cv_mul(A[i * n + j], inv);
+            for (Py_ssize_t c = j + 1; c < n; c++) A[i * n + c] = cv_sub(A[i * n + c], cv_mul(f, A[j * n + c]));
+            for (Py_ssize_t c = 0; c < k; c++) B[i * k + c] = cv_sub(B[i * k + c], cv_mul(f, B[j * k + c]));
+        }
+    }
+    for (Py_ssize_t j = n - 1; j >= 0; j--) {
+        cv inv;
+        for (int l = 0; l < LANES; l++) {
+            cplx z = 1.0 / (A[j * n + j].r[l] + I * A[j * n + j].i[l]);
+            inv.r[l] = creal(z);
+            inv.i[l] = cimag(z);
+        }
+        for (Py_ssize_t c = 0; c < k; c++) {
+            cv acc = B[j * k + c];
+            for (Py_ssize_t i = j + 1; i < n; i++) acc = cv_sub(acc, cv_mul(A[j * n + i], B[i * k + c]));
+            B[j * k + c] = cv_mul(acc, inv);
+        }
+    }
+}
+
+/* the rows of solve(); compiled twice (AVX2 where the processor has it, and the baseline): the
+ * arithmetic is elementwise IEEE double either way, without fused multiply-adds, so both give
+ * the same bits */
+__attribute__((target_clones("avx2", "default"))) static void solve_rows(
+    const Plan *P, Py_ssize_t N, const cplx *X, const cplx *S, const cplx *DS, const int64_t *mem, const cplx *PN,
+    const cplx *PD, cplx *DX, cplx *V, unsigned char *OK, Py_ssize_t nB_num, Py_ssize_t nB_den, int newton,
+    int want_v, cv *work) {
+    const Py_ssize_t nx = P->nx, n = P->n, ne = P->n_eq, np_ = P->n_p;
+    const Py_ssize_t pstride = (P->p_deg + 1) * np_, dstride = (P->d_deg + 1) * P->p_groups;
+    const int need_h = newton, need_t = (!newton) || want_v;
+    const Py_ssize_t k = (newton && want_v) ? 2 : 1;
+    cv *p = work, *dp = p + np_, *den = dp + np_, *dden = den + P->p_groups;
+    cv *Mp = dden + P->p_groups, *dMp = Mp + P->n_pmono, *cf = dMp + P->n_pmono, *dcf = cf + P->n_out;
+    cv *Mx = dcf + P->n_out, *H = Mx + P->n_xmono, *Hs = H + ne, *J = Hs + ne, *A = J + ne * nx;
+    cv *Bm = A + ne * n;
+    for (Py_ssize_t r0 = 0; r0 < N; r0 += LANES) {
+        Py_ssize_t row[LANES];
+        int valid[LANES];
+        const cplx *pn[LANES], *pd[LANES], *xr[LANES];
+        for (int l = 0; l < LANES; l++) {
+            row[l] = (r0 + l < N) ? r0 + l : N - 1;
+            int64_t m = mem[row[l]];
+            valid[l] = (m >= 0 && m < nB_num && m < nB_den);
+            xr[l] = X + row[l] * nx;
+            for (Py_ssize_t j = 0; valid[l] && j < nx; j++) valid[l] = isfinite(creal(xr[l][j])) && isfinite(cimag(xr[l][j]));
+            if (!valid[l]) m = 0;
+            pn[l] = PN + m * pstride;
+            pd[l] = PD + m * dstride;
+        }
+        cv s = cv_zero();
+        for (int l = 0; l < LANES; l++) {
+            s.r[l] = creal(S[row[l]]);
+            s.i[l] = cimag(S[row[l]]);
+        }
+        /* denominators and parameters along the path (Horner, derivative alongside) */
+        for (Py_ssize_t g = 0; g < P->p_groups; g++) {
+            cv val = cv_gather(pd, P->d_deg * P->p_groups + g), der = cv_zero();
+            for (Py_ssize_t j = P->d_deg - 1; j >= 0; j--) {
+                der = cv_add(cv_mul(der, s), val);
+                val = cv_add(cv_mul(val, s), cv_gather(pd, j * P->p_groups + g));
+            }
+            den[g] = val;
+            dden[g] = der;
+        }
+        cv inv[8];
+        for (Py_ssize_t g = 0; g < P->p_groups && g < 8; g++) { /* 1 / D per lane: C complex division */
+            for (int l = 0; l < LANES; l++) {
+                cplx z = 1.0 / (den[g].r[l] + I * den[g].i[l]);
+                inv[g].r[l] = creal(z);
+                inv[g].i[l] = cimag(z);
+            }
+        }
+        for (Py_ssize_t i = 0; i < np_; i++) {
+            cv val = cv_gather(pn, P->p_deg * np_ + i), der = cv_zero();
+            for (Py_ssize_t j = P->p_deg - 1; j >= 0; j--) {
+                der = cv_add(cv_mul(der, s), val);
+                val = cv_add(cv_mul(val, s), cv_gather(pn, j * np_ + i));
+            }
+            int64_t g = P->p_uses[i];
+            p[i] = cv_mul(val, inv[g]);
+            dp[i] = cv_mul(cv_sub(der, cv_mul(cv_mul(val, dden[g]), inv[g])), inv[g]);
+        }
+        /* coefficients: monomials of p, then sums of integer multiples */
+        Mp[0] = cv_one();
+        dMp[0] = cv_zero();
+        for (Py_ssize_t l = 0; l < P->n_plev; l++) {
+            int64_t id = P->pl_idx[l], pa = P->pl_parent[l], v = P->pl_var[l];
+            if (pa == 0) { /* 1 * p, 0 * p + 1 * dp: exactly p and dp */
+                Mp[id] = p[v];
+                dMp[id] = dp[v];
+                continue;
+            }
+            dMp[id] = cv_add(cv_mul(dMp[pa], p[v]), cv_mul(Mp[pa], dp[v]));
+            Mp[id] = cv_mul(Mp[pa], p[v]);
+        }
+        for (Py_ssize_t o = 0; o < P->n_out; o++) cf[o] = dcf[o] = cv_zero();
+        for (Py_ssize_t g = 0; g < P->n_present; g++) {
+            Py_ssize_t a = P->t_starts[g], b = (g + 1 < P->n_present) ? P->t_starts[g + 1] : P->n_tc;
+            cv acc = cv_zero(), dacc = cv_zero();
+            for (Py_ssize_t t = a; t < b; t++) {
+                acc = cv_add(acc, cv_scale(Mp[P->t_mono[t]], P->t_coef[t]));
+                dacc = cv_add(dacc, cv_scale(dMp[P->t_mono[t]], P->t_coef[t]));
+            }
+            cf[P->t_present[g]] = acc;
+            dcf[P->t_present[g]] = dacc;
+        }
+        /* monomials of X, H, H_s, the Jacobian */
+        Mx[0] = cv_one();
+        for (Py_ssize_t l = 0; l < P->n_xlev; l++) {
+            int64_t v = P->xl_var[l];
+            cv xv;
+            for (int q = 0; q < LANES; q++) {
+                xv.r[q] = valid[q] ? creal(xr[q][v]) : 0.0;
+                xv.i[q] = valid[q] ? cimag(xr[q][v]) : 0.0;
+            }
+            Mx[P->xl_idx[l]] = (P->xl_parent[l] == 0) ? xv : cv_mul(Mx[P->xl_parent[l]], xv);
+        }
+        for (Py_ssize_t e = 0; e < ne; e++) {
+            Py_ssize_t a = P->eq_starts[e], b = (e + 1 < ne) ? P->eq_starts[e + 1] : P->n_terms;
+            cv h = cv_zero(), hs = cv_zero();
+            for (Py_ssize_t t = a; t < b; t++) {
+                cv mx = Mx[P->term_mono[t]];
+                if (need_h) h = cv_add(h, cv_mul(cf[P->term_coef[t]], mx));
+                if (need_t) hs = cv_add(hs, cv_mul(dcf[P->term_coef[t]], mx));
+            }
+            H[e] = h;
+            Hs[e] = hs;
+        }
+        for (Py_ssize_t q = 0; q < ne * nx; q++) J[q] = cv_zero();
+        for (Py_ssize_t g = 0; g < P->n_dgroups; g++) {
+            Py_ssize_t a = P->d_starts[g], b = (g + 1 < P->n_dgroups) ? P->d_starts[g + 1] : P->n_d;
+            cv acc = cv_zero();
+            for (Py_ssize_t t = a; t < b; t++)
+                acc = cv_add(acc, cv_mul(cv_scale(cf[P->d_coef[t]], P->d_factor[t]), Mx[P->d_mono[t]]));
+            J[P->d_targets[g]] = acc;
+        }
+        /* A = J Q */
+        for (Py_ssize_t q = 0; q < ne * n; q++) A[q] = cv_zero();
+        for (Py_ssize_t q = 0; q < P->n_q; q++) {
+            int64_t rw = P->q_row[q], col = P->q_col[q];
+            cv qv = cv_zero();
+            for (int l = 0; l < LANES; l++) {
+                qv.r[l] = creal(P->q_val[q]);
+                qv.i[l] = cimag(P->q_val[q]);
+            }
+            for (Py_ssize_t e = 0; e < ne; e++) A[e * n + col] = cv_add(A[e * n + col], cv_mul(J[e * nx + rw], qv));
+        }
+        /* right-hand sides, Gaussian elimination (each lane its own pivots), dX = Q y */
+        cv dsv = cv_zero();
+        for (int l = 0; l < LANES; l++) {
+            dsv.r[l] = creal(DS[row[l]]);
+            dsv.i[l] = cimag(DS[row[l]]);
+        }
+        for (Py_ssize_t e = 0; e < ne; e++) {
+            if (newton) {
+                Bm[e * k] = cv_sub(cv_zero(), H[e]);
+                if (want_v) Bm[e * k + 1] = cv_mul(cv_sub(cv_zero(), Hs[e]), dsv);
+            } else {
+                Bm[e * k] = cv_mul(cv_sub(cv_zero(), Hs[e]), dsv);
+            }
+        }
+        int ok[LANES];
+        for (int l = 0; l < LANES; l++) ok[l] = valid[l];
+        lu_solve_lanes(A, Bm, n, k, ok);
+        cv dxv[64], vvv[64];
+        for (Py_ssize_t j = 0; j < nx && j < 64; j++) dxv[j] = vvv[j] = cv_zero();
+        for (Py_ssize_t q = 0; q < P->n_q; q++) {
+            int64_t rw = P->q_row[q], col = P->q_col[q];
+            cv qv = cv_zero();
+            for (int l = 0; l < LANES; l++) {
+                qv.r[l] = creal(P->q_val[q]);
+                qv.i[l] = cimag(P->q_val[q]);
+            }
+            if (newton) {
+                dxv[rw] = cv_add(dxv[rw], cv_mul(qv, Bm[col * k]));
+                if (want_v) vvv[rw] = cv_add(vvv[rw], cv_mul(qv, Bm[col * k + 1]));
+            } else {
+                vvv[rw] = cv_add(vvv[rw], cv_mul(qv, Bm[col * k]));
+            }
+        }
+        for (int l = 0; l < LANES && r0 + l < N; l++) {
+            Py_ssize_t r = r0 + l;
+            int good = ok[l];
+            for (Py_ssize_t q = 0; good && q < n * k; q++) good = isfinite(Bm[q].r[l]) && isfinite(Bm[q].i[l]);
+            OK[r] = (unsigned char)good;
+            cplx *dx = DX + r * nx, *vv = V + r * nx;
+            for (Py_ssize_t j = 0; j < nx; j++) {
+                dx[j] = good ? dxv[j].r[l] + I * dxv[j].i[l] : NAN;
+                vv[j] = good ? vvv[j].r[l] + I * vvv[j].i[l] : NAN;
+            }
+        }
+    }
 }
 
 /* solve(plan, X, s, ds, member, pnum, pden, out_dx, out_v, out_ok, newton, want_v)
@@ -245,8 +457,9 @@ static PyObject *solve(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "kernel: array sizes do not match the number of rows");
         goto done;
     }
-    if (ne != n) {
-        PyErr_SetString(PyExc_ValueError, "kernel: the linearized system must be square");
+    if (ne != n || nx > 64 || P->p_groups > 8) {
+        PyErr_SetString(PyExc_ValueError, "kernel: the linearized system must be square, with at most 64 homogeneous "
+                                          "coordinates and 8 denominators");
         goto done;
     }
     const cplx *X = (const cplx *)bX.b.buf, *S = (const cplx *)bs.b.buf, *DS = (const cplx *)bds.b.buf;
@@ -257,126 +470,18 @@ static PyObject *solve(PyObject *self, PyObject *args) {
     const Py_ssize_t pstride = (P->p_deg + 1) * np_, dstride = (P->d_deg + 1) * P->p_groups;
     const Py_ssize_t nB_num = bn.b.len / 16 / (pstride > 0 ? pstride : 1);
     const Py_ssize_t nB_den = bd.b.len / 16 / (dstride > 0 ? dstride : 1);
-    const int need_h = newton, need_t = (!newton) || want_v;
-    const Py_ssize_t k = (newton && want_v) ? 2 : 1;
 
+    /* four rows at a time: every operation of the evaluation is elementwise over the lanes (the
+     * same IEEE operations as one row alone; a short last group repeats its last row) */
     size_t words = (size_t)(2 * np_ + 2 * P->p_groups + 2 * P->n_pmono + 2 * P->n_out + P->n_xmono + 2 * ne +
-                            ne * nx + ne * n + n * k);
-    cplx *work = malloc(words * sizeof(cplx));
+                            ne * nx + ne * n + 2 * n);
+    cv *work = aligned_alloc(64, ((words * sizeof(cv) + 63) / 64) * 64);
     if (!work) {
         PyErr_NoMemory();
         goto done;
     }
     Py_BEGIN_ALLOW_THREADS;
-    cplx *p = work, *dp = p + np_, *den = dp + np_, *dden = den + P->p_groups;
-    cplx *Mp = dden + P->p_groups, *dMp = Mp + P->n_pmono, *cf = dMp + P->n_pmono, *dcf = cf + P->n_out;
-    cplx *Mx = dcf + P->n_out, *H = Mx + P->n_xmono, *Hs = H + ne, *J = Hs + ne, *A = J + ne * nx, *Bv = A + ne * n;
-    for (Py_ssize_t r = 0; r < N; r++) {
-        const cplx s = S[r];
-        const cplx *x = X + r * nx;
-        int64_t m = mem[r];
-        int ok = (m >= 0 && m < nB_num && m < nB_den);
-        for (Py_ssize_t j = 0; ok && j < nx; j++) ok = isfinite(creal(x[j])) && isfinite(cimag(x[j]));
-        if (!ok) {
-            OK[r] = 0;
-            for (Py_ssize_t j = 0; j < nx; j++) DX[r * nx + j] = V[r * nx + j] = NAN;
-            continue;
-        }
-        /* denominators and parameters along the path (Horner, derivative alongside) */
-        const cplx *pn = PN + m * pstride, *pd = PD + m * dstride;
-        for (Py_ssize_t g = 0; g < P->p_groups; g++) {
-            cplx val = pd[P->d_deg * P->p_groups + g], der = 0.0;
-            for (Py_ssize_t j = P->d_deg - 1; j >= 0; j--) {
-                der = der * s + val;
-                val = val * s + pd[j * P->p_groups + g];
-            }
-            den[g] = val;
-            dden[g] = der;
-        }
-        for (Py_ssize_t i = 0; i < np_; i++) {
-            cplx val = pn[P->p_deg * np_ + i], der = 0.0;
-            for (Py_ssize_t j = P->p_deg - 1; j >= 0; j--) {
-                der = der * s + val;
-                val = val * s + pn[j * np_ + i];
-            }
-            int64_t g = P->p_uses[i];
-            cplx inv = 1.0 / den[g];
-            p[i] = val * inv;
-            dp[i] = (der - val * dden[g] * inv) * inv;
-        }
-        /* coefficients: monomials of p, then sums of integer multiples */
-        Mp[0] = 1.0;
-        dMp[0] = 0.0;
-        for (Py_ssize_t l = 0; l < P->n_plev; l++) {
-            int64_t id = P->pl_idx[l], pa = P->pl_parent[l], v = P->pl_var[l];
-            dMp[id] = dMp[pa] * p[v] + Mp[pa] * dp[v];
-            Mp[id] = Mp[pa] * p[v];
-        }
-        for (Py_ssize_t o = 0; o < P->n_out; o++) cf[o] = dcf[o] = 0.0;
-        for (Py_ssize_t g = 0; g < P->n_present; g++) {
-            Py_ssize_t a = P->t_starts[g], b = (g + 1 < P->n_present) ? P->t_starts[g + 1] : P->n_tc;
-            cplx acc = 0.0, dacc = 0.0;
-            for (Py_ssize_t t = a; t < b; t++) {
-                acc += Mp[P->t_mono[t]] * P->t_coef[t];
-                dacc += dMp[P->t_mono[t]] * P->t_coef[t];
-            }
-            cf[P->t_present[g]] = acc;
-            dcf[P->t_present[g]] = dacc;
-        }
-        /* monomials of X, H, H_s, the Jacobian */
-        Mx[0] = 1.0;
-        for (Py_ssize_t l = 0; l < P->n_xlev; l++) Mx[P->xl_idx[l]] = Mx[P->xl_parent[l]] * x[P->xl_var[l]];
-        for (Py_ssize_t e = 0; e < ne; e++) {
-            Py_ssize_t a = P->eq_starts[e], b = (e + 1 < ne) ? P->eq_starts[e + 1] : P->n_terms;
-            cplx h = 0.0, hs = 0.0;
-            for (Py_ssize_t t = a; t < b; t++) {
-                cplx mx = Mx[P->term_mono[t]];
-                if (need_h) h += cf[P->term_coef[t]] * mx;
-                if (need_t) hs += dcf[P->term_coef[t]] * mx;
-            }
-            H[e] = h;
-            Hs[e] = hs;
-        }
-        for (Py_ssize_t q = 0; q < ne * nx; q++) J[q] = 0.0;
-        for (Py_ssize_t g = 0; g < P->n_dgroups; g++) {
-            Py_ssize_t a = P->d_starts[g], b = (g + 1 < P->n_dgroups) ? P->d_starts[g + 1] : P->n_d;
-            cplx acc = 0.0;
-            for (Py_ssize_t t = a; t < b; t++) acc += cf[P->d_coef[t]] * P->d_factor[t] * Mx[P->d_mono[t]];
-            J[P->d_targets[g]] = acc;
-        }
-        /* A = J Q, right-hand sides */
-        for (Py_ssize_t q = 0; q < ne * n; q++) A[q] = 0.0;
-        for (Py_ssize_t q = 0; q < P->n_q; q++) {
-            int64_t row = P->q_row[q], col = P->q_col[q];
-            cplx qv = P->q_val[q];
-            for (Py_ssize_t e = 0; e < ne; e++) A[e * n + col] += J[e * nx + row] * qv;
-        }
-        const cplx dsr = DS[r];
-        for (Py_ssize_t e = 0; e < ne; e++) {
-            if (newton) {
-                Bv[e * k] = -H[e];
-                if (want_v) Bv[e * k + 1] = -Hs[e] * dsr;
-            } else {
-                Bv[e * k] = -Hs[e] * dsr;
-            }
-        }
-        ok = lu_solve(A, Bv, n, k);
-        for (Py_ssize_t q = 0; ok && q < n * k; q++) ok = isfinite(creal(Bv[q])) && isfinite(cimag(Bv[q]));
-        OK[r] = (unsigned char)ok;
-        cplx *dx = DX + r * nx, *vv = V + r * nx;
-        for (Py_ssize_t j = 0; j < nx; j++) dx[j] = vv[j] = ok ? 0.0 : NAN;
-        if (!ok) continue;
-        for (Py_ssize_t q = 0; q < P->n_q; q++) {
-            int64_t row = P->q_row[q], col = P->q_col[q];
-            cplx qv = P->q_val[q];
-            if (newton) {
-                dx[row] += qv * Bv[col * k];
-                if (want_v) vv[row] += qv * Bv[col * k + 1];
-            } else {
-                vv[row] += qv * Bv[col * k];
-            }
-        }
-    }
+    solve_rows(P, N, X, S, DS, mem, PN, PD, DX, V, OK, nB_num, nB_den, newton, want_v, work);
     Py_END_ALLOW_THREADS;
     free(work);
     Py_INCREF(Py_None);

@@ -84,6 +84,13 @@ def _signed_angle(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> float:
     return float(np.arctan2(np.dot(axis, np.cross(a, b)), np.dot(a, b)))
 
 
+def _signed_angles(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """:func:`_signed_angle` from one vector a (3,) to each row of b (k, 3)."""
+    a = a - np.dot(a, axis) * axis
+    b = b - (b @ axis)[:, None] * axis
+    return np.arctan2(np.cross(a, b) @ axis, b @ a)
+
+
 def _perpendicular(u: np.ndarray) -> np.ndarray:
     k = int(np.argmin(np.abs(u)))
     e = np.zeros(3)
@@ -282,6 +289,22 @@ class Mechanism:
         pos = float(np.linalg.norm(Tr[:3, 3] - T[:3, 3]))
         rot = float(np.max(np.abs(Tr[:3, :3] - T[:3, :3])))
         return th1, th2, pos, rot
+
+    def joint_angles_many(self, T: np.ndarray) -> np.ndarray:
+        """:meth:`joint_angles` for poses T (k, 4, 4) at once: (k, 4) rows (θ1, θ2,
+        position residual mm, rotation residual), by the same construction."""
+        T = np.asarray(T, dtype=float)
+        R1j = T[:, :3, :3] @ self.T1[:3, :3].T
+        F, W = self.F, self.W1
+        Wj = R1j @ W
+        th1 = _signed_angles(W, Wj, F)
+        Rrest = rotation_matrices(F, -th1) @ R1j
+        u = _perpendicular(W)
+        th2 = _signed_angles(u, Rrest @ u, W)
+        Tr = self.forward(th1, th2)
+        pos = np.linalg.norm(Tr[:, :3, 3] - T[:, :3, 3], axis=1)
+        rot = np.max(np.abs(Tr[:, :3, :3] - T[:, :3, :3]), axis=(1, 2))
+        return np.stack([th1, th2, pos, rot], axis=1)
 
     def inverse(self, T, *, rotation_length: float | None = None, grid: int = 24) -> InverseSolution:
         """The joint angles (θ1, θ2) that reach the pose ``T`` (4x4), or come closest.

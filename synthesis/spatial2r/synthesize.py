@@ -489,19 +489,15 @@ def _synthesized(f: dict, inst: _Instance, cert) -> SynthesizedMechanism:
     """One found mechanism with its joint angles at every pose, the forward-kinematics
     residual of reaching each, and its certificate."""
     mech = f["mech"]
-    angles = []
-    resid = []
-    for p in inst.poses:
-        th1, th2, dp, dr = mech.joint_angles(p.matrix)
-        angles.append((th1, th2))
-        resid.append((dp, dr))
-    angles = np.array(angles)
+    ja = mech.joint_angles_many(np.array([p.matrix for p in inst.poses]))
+    angles = ja[:, :2].copy()
+    resid = ja[:, 2:]
     angles[0] = 0.0  # pose 1 is the reference by construction
     sols = f["sols"]
     return SynthesizedMechanism(
         mechanism=mech,
         joint_angles=angles,
-        pose_residuals=np.array(resid),
+        pose_residuals=resid,
         equation_residual=float(max(q.residual for q in sols)),
         condition=float(max(q.condition for q in sols)),
         paths=tuple(sorted(f["paths"])),
