@@ -178,7 +178,7 @@ class ExtendedEvaluator:
             P = np.asarray(p, dtype=complex)
             first: dict[bytes, int] = {}
             self.row_of = np.array([first.setdefault(r.tobytes(), len(first)) for r in P], dtype=np.int64)
-            p = P[np.unique(self.row_of, return_index=True)[1]]
+            p = P[np.flatnonzero(np.diff(np.concatenate([[-1], np.maximum.accumulate(self.row_of)])) > 0)]
         if system._coeff_fn is None:
             coef = cdd(system._const)
         elif isinstance(pm, PolynomialMap) and p is not None:

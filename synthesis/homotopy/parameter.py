@@ -28,10 +28,11 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..errors import SolverError
+from . import kernels
 from .homotopy import patch_tangent_basis
 from .result import REGULAR, Result
 from .solve import SolveOptions, _resolve_groups, run_paths
-from .system import System
+from .system import System, runs
 
 PathFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
@@ -67,7 +68,7 @@ class _FusedTerms:
         self.x_mono = c.term_mono[k_sorted[order]]
         self.a = pm.coeffs.real[order].astype(float)
         eqs = eq[order]
-        self.eq_present, self.eq_starts = np.unique(eqs, return_index=True)
+        self.eq_present, self.eq_starts = runs(eqs)
         # jacobian pairs: for each pair, each derivative term of its system term
         d_by_term: dict[int, list[int]] = {}
         for j, kpos in enumerate(c.d_term):
@@ -85,7 +86,7 @@ class _FusedTerms:
         self.j_p_mono = self.p_mono[jj]
         self.j_x_mono = c.d_mono[dd]
         self.j_a = self.a[jj] * c.d_factor[dd]
-        self.j_present, self.j_starts = np.unique(tgt, return_index=True)
+        self.j_present, self.j_starts = runs(tgt)
         self.n_eq = system.n_equations
         self.n = n
         self.x_levels = c.levels
@@ -253,7 +254,6 @@ class BatchParameterHomotopy:
 
     def _shared(self) -> dict:
         if self.shared is None:
-            from . import kernels
             from .system import PolynomialMap
 
             Q = patch_tangent_basis(self.patches, self.system.n_equations)

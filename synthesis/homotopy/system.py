@@ -175,7 +175,7 @@ class System:
                     derivative_fn=None, generic_fn=None):
         if np.any(exponents < 0):
             raise SolverError("negative exponent: the system must be polynomial")
-        present = np.unique(eq_index)
+        present = np.flatnonzero(np.bincount(eq_index, minlength=n_equations)) if eq_index.size else eq_index
         if len(present) != n_equations:
             missing = sorted(set(range(n_equations)) - set(present.tolist()))
             raise SolverError(f"equation {missing[0]} has no terms; remove it or fix its construction")
@@ -463,6 +463,17 @@ def _constant_generic(coeffs):
     return lambda p=(): list(vals)
 
 
+def runs(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(values, first indices) of the runs of equal values of a sorted array: what
+    ``np.unique(a, return_index=True)`` gives for sorted input (without the import of
+    ``numpy.ma`` that np.unique costs a fresh process, 25 ms here)."""
+    a = np.asarray(a)
+    if a.size == 0:
+        return a[:0], np.zeros(0, dtype=np.int64)
+    starts = np.concatenate([[0], np.flatnonzero(a[1:] != a[:-1]) + 1]).astype(np.int64)
+    return a[starts], starts
+
+
 def monomial_tree(keys, n: int):
     """Index every monomial of ``keys`` (exponent tuples in n variables), closed under
     taking a parent (the monomial with one unit less of its last variable), so that
@@ -531,7 +542,7 @@ class PolynomialMap:
         self._t_mono = self.term_mono[order]
         self._t_coef = self.coeffs[order].astype(complex)
         rows_sorted = self.rows[order]
-        self._present, self._starts = np.unique(rows_sorted, return_index=True)
+        self._present, self._starts = runs(rows_sorted)
 
     def _combine(self, M: np.ndarray) -> np.ndarray:
         out = np.zeros((M.shape[0], self.n_outputs), dtype=complex)
@@ -634,7 +645,7 @@ def _compile(exponents: np.ndarray, eq_index: np.ndarray, n_equations: int) -> _
         d_term = np.array([d_list[i][0] for i in dorder], dtype=np.int64)
         d_factor = np.array([d_list[i][2] for i in dorder], dtype=float)
         d_mono = np.array([needed[d_list[i][3]] for i in dorder], dtype=np.int64)
-        uniq, starts = np.unique(targets, return_index=True)
+        uniq, starts = runs(targets)
     else:
         d_term = d_mono = uniq = starts = np.zeros(0, dtype=np.int64)
         d_factor = np.zeros(0)
@@ -652,4 +663,4 @@ def _compile(exponents: np.ndarray, eq_index: np.ndarray, n_equations: int) -> _
     )
 
 
-__all__ = ["System", "BoundSystem", "PolynomialMap", "monomial_tree"]
+__all__ = ["System", "BoundSystem", "PolynomialMap", "monomial_tree", "runs"]

@@ -23,13 +23,18 @@ from typing import Sequence
 
 import numpy as np
 
-from ..errors import InputError, PoseError
+import numpy.random  # noqa: F401 - used by every solve (patches); imported here, not in the first call
+
+from ..errors import InputError, PoseError, SynthesisError
 from ..homotopy import Result, SolveOptions, solve
+from ..homotopy.certify import krawczyk_batch
+from ..homotopy.parameter import solve_parameter, solve_parameter_batch
 from ..poses import Pose, as_poses
 from .degenerate import check_pose_set
 from .equations import GROUPS, UNKNOWNS, displacement_parameters
 from .mechanism import PERPENDICULAR_TOL, Mechanism
-from .precomputed import SIGNS
+from .precomputed import (SIGNS, RotationFamilyPath, coefficient_interpolant, displacement_quaternions, load_start,
+                          rotation_paths, sign_copy, sign_orbit)
 
 #: Two canonical mechanisms whose axes agree to this (as lines, :func:`same_dyad`;
 #: relative) are the same mechanism.
@@ -314,8 +319,6 @@ def synthesize_batch(
     error with ``errors="raise"`` (default); with ``errors="return"`` the exception
     object takes that triple's place in the list and the others are solved.
     """
-    from ..errors import SynthesisError
-
     t0 = time.perf_counter()
     if errors not in ("raise", "return"):
         raise InputError(f"errors = {errors!r} is not known; use 'raise' or 'return'")
@@ -383,8 +386,6 @@ def _finish(system, insts, firsts, method: str, seed: int, options: SolveOptions
     staged = [_stages(system, inst, first, method, seed, options) for inst, first in zip(insts, firsts)]
     certs: list = [None] * sum(len(st["found"]) for st in staged)
     if certify and certs:
-        from ..homotopy.certify import krawczyk_batch
-
         xs = np.array([f["x"] for st in staged for f in st["found"]])
         ps = np.array([inst.params for inst, st in zip(insts, staged) for _ in st["found"]])
         certs = krawczyk_batch(system, xs, ps)
@@ -509,8 +510,6 @@ def _synthesized(f: dict, inst: _Instance, cert) -> SynthesizedMechanism:
 
 
 def _orbit_symmetries():
-    from .precomputed import SIGNS, sign_copy
-
     return [lambda x, a=a, b=b: sign_copy(x, a, b) for a, b in SIGNS[1:]]
 
 
@@ -522,9 +521,6 @@ def _parameter_solve(system, params: np.ndarray, seed: int, options: SolveOption
     of one instance."""
     if via is None:
         return _parameter_solve_batch(system, np.asarray(params)[None, :], seed, options)[0]
-    from ..homotopy.parameter import solve_parameter
-    from .precomputed import RotationFamilyPath, coefficient_interpolant, displacement_quaternions, load_start
-
     start = load_start()
     x0 = start.solutions[start.representatives]
     q1, d1 = displacement_quaternions(params)
@@ -552,9 +548,6 @@ def _parameter_solve_batch(system, params: np.ndarray, seed: int, options: Solve
     sign-orbit representatives tracked along the rotation-family path from the stored
     member to each target (:func:`~synthesis.spatial2r.precomputed.rotation_paths`,
     :func:`~synthesis.homotopy.parameter.solve_parameter_batch`)."""
-    from ..homotopy.parameter import solve_parameter_batch
-    from .precomputed import displacement_quaternions, load_start, rotation_paths
-
     start = load_start()
     x0 = start.solutions[start.representatives]
     qd = [displacement_quaternions(p) for p in params]
@@ -588,8 +581,6 @@ def _sign_pattern(x: np.ndarray) -> tuple[int, int]:
 
 def _in_orbit(x: np.ndarray, y: np.ndarray, tol: float = SAME_MECHANISM_TOL) -> bool:
     """Whether x is one of the four sign copies of y (relative max-norm)."""
-    from .precomputed import sign_orbit
-
     scale = 1.0 + np.max(np.abs(y))
     return bool(np.min(np.max(np.abs(sign_orbit(y) - x), axis=1)) <= tol * scale)
 
@@ -624,5 +615,18 @@ def two_r_system():
         _SYSTEM = generated_system()
     return _SYSTEM
 
+
+def _set_up() -> None:
+    """The one-time set-up of a solve, done when this module is imported (about 20 ms
+    here) rather than in the first call: the system and its homogenization for GROUPS,
+    and the stored start instance."""
+    from ..homotopy.solve import _resolve_groups
+
+    S = two_r_system()
+    S.homogenize(_resolve_groups(S, GROUPS))
+    load_start()
+
+
+_set_up()
 
 __all__ = ["synthesize", "synthesize_batch", "solver_parameters", "SynthesisResult", "SynthesizedMechanism", "two_r_system", "UNKNOWNS"]
