@@ -1,0 +1,143 @@
+"""Issue 14: the batched synthesis against one-by-one ``synthesize``, and against the
+mechanisms that generated the poses; the compiled kernel against its numpy formulas;
+sweeps cut into chunks.
+
+The references: ``synthesize`` called on each triple alone (the batch must not change
+any triple's answer), forward kinematics of the constructed mechanism (recall), the numpy
+evaluation of the same homotopy (the kernel), a sweep in chunks of one sample.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from synthesis.errors import DegeneratePosesError, PoseError
+from synthesis.homotopy import kernels
+from synthesis.spatial2r import random_mechanism, synthesize, synthesize_batch
+
+REF = json.loads((Path(__file__).parent / "data" / "phc_2r_reference.json").read_text())
+
+
+def _triples(n, seed):
+    """n random solvable triples: a random mechanism, random joint angles, its poses."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        m = random_mechanism(rng)
+        ang = np.radians(rng.uniform(20, 160, (2, 2)) * rng.choice([-1, 1], (2, 2)))
+        out.append((m, [m.T1] + [m.forward(a, b) for a, b in ang]))
+    return out
+
+
+def _same_content(a, b):
+    """Mechanisms, certification and path counts of two results: equal (the floats to the bit)."""
+    assert len(a.mechanisms) == len(b.mechanisms)
+    assert a.solve.counts == b.solve.counts
+    assert [q.fate for q in a.solve.paths] == [q.fate for q in b.solve.paths]
+    assert a.real_solutions == b.real_solutions and a.fell_back == b.fell_back and a.notes == b.notes
+    assert (a.detour_solve is None) == (b.detour_solve is None) and (a.full_solve is None) == (b.full_solve is None)
+    for u, v in zip(a.mechanisms, b.mechanisms):
+        for name in ("F", "B", "W1", "P1"):
+            assert np.array_equal(getattr(u, name), getattr(v, name)), name
+        assert np.array_equal(u.joint_angles, v.joint_angles)
+        assert u.certified == v.certified and u.certificate_radius == v.certificate_radius
+        assert u.paths == v.paths and u.condition == v.condition and u.equation_residual == v.equation_residual
+
+
+@pytest.fixture(scope="module")
+def batch_200():
+    cases = _triples(200, seed=1414)
+    return cases, synthesize_batch([p for _, p in cases])
+
+
+def test_batch_of_200_equals_one_by_one_synthesize(batch_200):
+    cases, batch = batch_200
+    assert len(batch) == 200
+    for (_, poses), r in zip(cases, batch):
+        _same_content(synthesize(poses), r)
+
+
+def test_batch_recovers_every_generating_mechanism_certified(batch_200):
+    """Recall against the constructed mechanisms, and forward kinematics of every answer."""
+    cases, batch = batch_200
+    for (m, poses), r in zip(cases, batch):
+        assert any(np.max(np.abs(s.F - m.F)) < 1e-6 and np.max(np.abs(s.W1 - m.W1)) < 1e-6
+                   and np.max(np.abs(s.B - m.B)) < 3e-4 and np.max(np.abs(s.P1 - m.P1)) < 3e-4 for s in r.mechanisms)
+        for s in r.mechanisms:
+            assert s.certified
+            T = s.mechanism.forward(s.joint_angles[:, 0], s.joint_angles[:, 1])
+            assert np.max(np.abs(T - np.array(poses))) < 1e-6
+
+
+def test_batch_with_hard_triples_falls_back_per_triple():
+    """The nearly planar triple of issue 17 (two orbits fail on the direct path) in a batch
+    between easy ones: only it takes the detour / full solve, and every answer equals the
+    one-by-one answer."""
+    easy = [p for _, p in _triples(3, seed=7)]
+    hard = [np.array(T) for T in REF["triples"]["nearly_planar"]["poses"]]
+    batch = synthesize_batch([easy[0], hard, easy[1], easy[2]])
+    assert batch[1].detour_solve is not None and all(r.detour_solve is None for r in (batch[0], batch[2], batch[3]))
+    for poses, r in zip([easy[0], hard, easy[1], easy[2]], batch):
+        _same_content(synthesize(poses), r)
+
+
+def test_batch_inputs_and_errors():
+    (_, a), (_, b) = _triples(2, seed=3)
+    arr = synthesize_batch(np.array([a, b]))
+    lst = synthesize_batch([a, b])
+    for u, v in zip(arr, lst):
+        _same_content(u, v)
+    bad = [a[0], a[0], a[2]]  # two equal poses: infinitely many dyads, refused as synthesize refuses it
+    with pytest.raises(DegeneratePosesError):
+        synthesize_batch([a, bad])
+    out = synthesize_batch([a, bad, b, a[:2]], errors="return")
+    assert isinstance(out[1], DegeneratePosesError) and isinstance(out[3], PoseError)
+    _same_content(out[0], synthesize(a))
+    _same_content(out[2], synthesize(b))
+    assert synthesize_batch([]) == []
+    with pytest.raises(PoseError):
+        synthesize_batch(np.zeros((2, 3, 4)))
+
+
+@pytest.mark.skipif(not kernels.available(), reason="the compiled kernel is not built")
+def test_compiled_kernel_agrees_with_the_numpy_formulas(monkeypatch):
+    """The C kernel and the numpy evaluation of the same batched homotopy: the same steps
+    solve the same Newton systems, so the solutions agree to rounding and every fate,
+    certificate and count is the same; the double-double residuals agree to the bit."""
+    from synthesis.homotopy import extended
+    from synthesis.spatial2r import two_r_system
+
+    cases = [p for _, p in _triples(6, seed=21)]
+    compiled = synthesize_batch(cases)
+    rng = np.random.default_rng(5)
+    x = rng.standard_normal((12, 12)) + 1j * rng.standard_normal((12, 12))
+    p = np.repeat(rng.standard_normal((2, 24)), 6, axis=0)
+    dd_c = extended.newton_test(two_r_system(), x, p)
+    monkeypatch.setattr(kernels, "_kernels", None)
+    assert not kernels.available()
+    plain = synthesize_batch(cases)
+    dd_n = extended.newton_test(two_r_system(), x, p)
+    for name in ("x", "x_lo", "steps", "residual", "backward_error"):
+        assert np.array_equal(getattr(dd_c, name), getattr(dd_n, name), equal_nan=True), name
+    for a, b in zip(compiled, plain):
+        assert a.solve.counts == b.solve.counts and len(a.mechanisms) == len(b.mechanisms)
+        for u, v in zip(a.mechanisms, b.mechanisms):
+            assert u.certified == v.certified
+            for name in ("F", "W1"):
+                assert np.allclose(getattr(u, name), getattr(v, name), rtol=0, atol=1e-9)
+            for name in ("B", "P1"):
+                assert np.allclose(getattr(u, name), getattr(v, name), rtol=0, atol=1e-7)
+
+
+def test_sweep_rows_do_not_depend_on_the_chunks():
+    from synthesis.sweep import SweepSpec, auto_chunk_size, sweep
+
+    spec = SweepSpec.from_mapping({"n": 10, "tolerance": {"T1": {"rz": [-3, 3]}, "T3": {"dz": [-2, 2]}},
+                                   "requirements": False})
+    one = sweep(spec, progress=False, chunk_size=1)
+    many = sweep(spec, progress=False, chunk_size=4)
+    assert one.equals(many)
+    assert auto_chunk_size(10_000, 2) == 1024 and auto_chunk_size(64, 2) == 8 and auto_chunk_size(1000, 2) == 125
