@@ -162,18 +162,18 @@ typedef double v4 __attribute__((vector_size(8 * LANES)));
 typedef struct {
     v4 r, i;
 } cv;
-static inline cv cv_zero(void) { return (cv){{0.0}, {0.0}}; }
-static inline cv cv_one(void) {
+static inline __attribute__((always_inline)) cv cv_zero(void) { return (cv){{0.0}, {0.0}}; }
+static inline __attribute__((always_inline)) cv cv_one(void) {
     cv z = cv_zero();
     for (int l = 0; l < LANES; l++) z.r[l] = 1.0;
     return z;
 }
-static inline cv cv_add(cv a, cv b) { return (cv){a.r + b.r, a.i + b.i}; }
-static inline cv cv_sub(cv a, cv b) { return (cv){a.r - b.r, a.i - b.i}; }
+static inline __attribute__((always_inline)) cv cv_add(cv a, cv b) { return (cv){a.r + b.r, a.i + b.i}; }
+static inline __attribute__((always_inline)) cv cv_sub(cv a, cv b) { return (cv){a.r - b.r, a.i - b.i}; }
 /* (ar + i ai)(br + i bi) = (ar br - ai bi) + i (ar bi + ai br): C's product under -fcx-fortran-rules */
-static inline cv cv_mul(cv a, cv b) { return (cv){a.r * b.r - a.i * b.i, a.r * b.i + a.i * b.r}; }
-static inline cv cv_scale(cv a, double f) { return (cv){a.r * f, a.i * f}; }
-static inline cv cv_gather(const cplx *const *base, Py_ssize_t off) {
+static inline __attribute__((always_inline)) cv cv_mul(cv a, cv b) { return (cv){a.r * b.r - a.i * b.i, a.r * b.i + a.i * b.r}; }
+static inline __attribute__((always_inline)) cv cv_scale(cv a, double f) { return (cv){a.r * f, a.i * f}; }
+static inline __attribute__((always_inline)) cv cv_gather(const cplx *const *base, Py_ssize_t off) {
     cv z;
     for (int l = 0; l < LANES; l++) {
         z.r[l] = creal(base[l][off]);
@@ -202,7 +202,7 @@ static int get(PyObject *o, Buf *b, Py_ssize_t itemsize, int writable, const cha
 /* Gaussian elimination with partial pivoting (largest |re| + |im|, the first such row, as LAPACK's
  * izamax) on every lane at once: A (n x n) y = B (n x k), row-major, lanes elementwise; each lane
  * swaps its own rows. ok[l] is cleared where a pivot is zero or not finite. */
-static inline void lu_solve_lanes(cv *A, cv *B, Py_ssize_t n, Py_ssize_t k, int *ok) {
+static inline __attribute__((always_inline)) void lu_solve_lanes(cv *A, cv *B, Py_ssize_t n, Py_ssize_t k, int *ok) {
     for (Py_ssize_t j = 0; j < n; j++) {
         cv inv;
         for (int l = 0; l < LANES; l++) {
@@ -332,7 +332,8 @@ __attribute__((target_clones("avx2", "default"))) static void solve_rows(
             dMp[id] = cv_add(cv_mul(dMp[pa], p[v]), cv_mul(Mp[pa], dp[v]));
             Mp[id] = cv_mul(Mp[pa], p[v]);
         }
-        for (Py_ssize_t o = 0; o < P->n_out; o++) cf[o] = dcf[o] = cv_zero();
+        if (P->n_present < P->n_out) /* outputs without terms are zero */
+            for (Py_ssize_t o = 0; o < P->n_out; o++) cf[o] = dcf[o] = cv_zero();
         for (Py_ssize_t g = 0; g < P->n_present; g++) {
             Py_ssize_t a = P->t_starts[g], b = (g + 1 < P->n_present) ? P->t_starts[g + 1] : P->n_tc;
             cv acc = cv_zero(), dacc = cv_zero();
@@ -344,15 +345,16 @@ __attribute__((target_clones("avx2", "default"))) static void solve_rows(
             dcf[P->t_present[g]] = dacc;
         }
         /* monomials of X, H, H_s, the Jacobian */
+        cv Xv[64];
+        for (Py_ssize_t v = 0; v < nx; v++)
+            for (int q = 0; q < LANES; q++) {
+                Xv[v].r[q] = valid[q] ? creal(xr[q][v]) : 0.0;
+                Xv[v].i[q] = valid[q] ? cimag(xr[q][v]) : 0.0;
+            }
         Mx[0] = cv_one();
         for (Py_ssize_t l = 0; l < P->n_xlev; l++) {
             int64_t v = P->xl_var[l];
-            cv xv;
-            for (int q = 0; q < LANES; q++) {
-                xv.r[q] = valid[q] ? creal(xr[q][v]) : 0.0;
-                xv.i[q] = valid[q] ? cimag(xr[q][v]) : 0.0;
-            }
-            Mx[P->xl_idx[l]] = (P->xl_parent[l] == 0) ? xv : cv_mul(Mx[P->xl_parent[l]], xv);
+            Mx[P->xl_idx[l]] = (P->xl_parent[l] == 0) ? Xv[v] : cv_mul(Mx[P->xl_parent[l]], Xv[v]);
         }
         for (Py_ssize_t e = 0; e < ne; e++) {
             Py_ssize_t a = P->eq_starts[e], b = (e + 1 < ne) ? P->eq_starts[e + 1] : P->n_terms;
@@ -471,7 +473,7 @@ static PyObject *solve(PyObject *self, PyObject *args) {
     const Py_ssize_t nB_num = bn.b.len / 16 / (pstride > 0 ? pstride : 1);
     const Py_ssize_t nB_den = bd.b.len / 16 / (dstride > 0 ? dstride : 1);
 
-    /* four rows at a time: every operation of the evaluation is elementwise over the lanes (the
+    /* LANES rows at a time: every operation of the evaluation is elementwise over the lanes (the
      * same IEEE operations as one row alone; a short last group repeats its last row) */
     size_t words = (size_t)(2 * np_ + 2 * P->p_groups + 2 * P->n_pmono + 2 * P->n_out + P->n_xmono + 2 * ne +
                             ne * nx + ne * n + 2 * n);
