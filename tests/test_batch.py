@@ -106,22 +106,27 @@ def test_batch_inputs_and_errors():
 def test_compiled_kernel_agrees_with_the_numpy_formulas(monkeypatch):
     """The C kernel and the numpy evaluation of the same batched homotopy: the same steps
     solve the same Newton systems, so the solutions agree to rounding and every fate,
-    certificate and count is the same; the double-double residuals agree to the bit."""
+    certificate and count is the same; the double-double residuals (the same algorithms in
+    the same order) agree to the bit, the Jacobians to rounding."""
     from synthesis.homotopy import extended
     from synthesis.spatial2r import two_r_system
 
+    S = two_r_system()
     cases = [p for _, p in _triples(6, seed=21)]
     compiled = synthesize_batch(cases)
     rng = np.random.default_rng(5)
     x = rng.standard_normal((12, 12)) + 1j * rng.standard_normal((12, 12))
     p = np.repeat(rng.standard_normal((2, 24)), 6, axis=0)
-    dd_c = extended.newton_test(two_r_system(), x, p)
+    res_c = extended.ExtendedEvaluator(S, p).residual(extended.cdd(x))
+    jac_c = S.jacobian_terms(x, S.coefficients(p))
     monkeypatch.setattr(kernels, "_kernels", None)
     assert not kernels.available()
     plain = synthesize_batch(cases)
-    dd_n = extended.newton_test(two_r_system(), x, p)
-    for name in ("x", "x_lo", "steps", "residual", "backward_error"):
-        assert np.array_equal(getattr(dd_c, name), getattr(dd_n, name), equal_nan=True), name
+    res_n = extended.ExtendedEvaluator(S, p).residual(extended.cdd(x))
+    jac_n = S.jacobian_terms(x, S.coefficients(p))
+    for a, b in zip(res_c, res_n):
+        assert np.array_equal(a, b)
+    assert np.allclose(jac_c, jac_n, rtol=1e-13, atol=1e-13)
     for a, b in zip(compiled, plain):
         assert a.solve.counts == b.solve.counts and len(a.mechanisms) == len(b.mechanisms)
         for u, v in zip(a.mechanisms, b.mechanisms):

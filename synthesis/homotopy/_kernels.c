@@ -638,7 +638,74 @@ out:
     return ret;
 }
 
+/* jacobian(l_idx, l_parent, l_var, n_mono, n_terms, d_coef, d_factor, d_mono, d_starts, d_targets, x (N x n), coef (R x K),
+ *          rows (N,), out (N x n_eq n))
+ * dF/dx at points x with the coefficients coef[rows[i]] (original term order), as
+ * System.jacobian_terms computes it: the monomials along the tree, each differentiated term
+ * (coef x exponent) x monomial, summed in order per Jacobian entry; entries without terms are 0. */
+static PyObject *jacobian(PyObject *self, PyObject *args) {
+    PyObject *ob[12];
+    Py_ssize_t n_mono, K;
+    if (!PyArg_ParseTuple(args, "OOOnnOOOOOOOOO", &ob[0], &ob[1], &ob[2], &n_mono, &K, &ob[3], &ob[4], &ob[5],
+                          &ob[6], &ob[7], &ob[8], &ob[9], &ob[10], &ob[11]))
+        return NULL;
+    Buf b[12];
+    memset(b, 0, sizeof(b));
+    PyObject *ret = NULL;
+    const Py_ssize_t sz[12] = {8, 8, 8, 8, 8, 8, 8, 8, 16, 16, 8, 16};
+    for (int q = 0; q < 12; q++)
+        if (get(ob[q], &b[q], sz[q], q == 11, "an array")) goto out;
+    {
+        const int64_t *lidx = b[0].b.buf, *lpar = b[1].b.buf, *lvar = b[2].b.buf, *dco = b[3].b.buf,
+                      *dmo = b[5].b.buf, *dst = b[6].b.buf, *dtg = b[7].b.buf, *rows = b[10].b.buf;
+        const double *dfa = b[4].b.buf;
+        const cplx *x = b[8].b.buf, *coef = b[9].b.buf;
+        cplx *J = b[11].b.buf;
+        const Py_ssize_t n_lev = b[0].b.len / 8, n_d = b[3].b.len / 8, G = b[6].b.len / 8, N = b[10].b.len / 8;
+        if (N == 0) goto ok;
+        const Py_ssize_t n = b[8].b.len / 16 / N, nJ = b[11].b.len / 16 / N;
+        const Py_ssize_t R = b[9].b.len / 16 / (K > 0 ? K : 1);
+        int bad = (b[9].b.len / 16 != R * K);
+        for (Py_ssize_t i = 0; i < N && !bad; i++) bad = rows[i] < 0 || rows[i] >= R;
+        for (Py_ssize_t g = 0; g < G && !bad; g++) bad = dtg[g] < 0 || dtg[g] >= nJ;
+        for (Py_ssize_t t = 0; t < n_d && !bad; t++) bad = dco[t] < 0 || dco[t] >= K;
+        if (bad) {
+            PyErr_SetString(PyExc_ValueError, "jacobian: array sizes or indices do not match");
+            goto out;
+        }
+        cplx *M = malloc((size_t)(n_mono > 0 ? n_mono : 1) * sizeof(cplx));
+        if (!M) {
+            PyErr_NoMemory();
+            goto out;
+        }
+        Py_BEGIN_ALLOW_THREADS;
+        for (Py_ssize_t i = 0; i < N; i++) {
+            const cplx *xi = x + i * n, *ci = coef + rows[i] * K;
+            cplx *Ji = J + i * nJ;
+            M[0] = 1.0;
+            for (Py_ssize_t l = 0; l < n_lev; l++) M[lidx[l]] = M[lpar[l]] * xi[lvar[l]];
+            for (Py_ssize_t q = 0; q < nJ; q++) Ji[q] = 0.0;
+            for (Py_ssize_t g = 0; g < G; g++) {
+                Py_ssize_t a = dst[g], z = (g + 1 < G) ? dst[g + 1] : n_d;
+                cplx acc = (ci[dco[a]] * dfa[a]) * M[dmo[a]];
+                for (Py_ssize_t t = a + 1; t < z; t++) acc += (ci[dco[t]] * dfa[t]) * M[dmo[t]];
+                Ji[dtg[g]] = acc;
+            }
+        }
+        Py_END_ALLOW_THREADS;
+        free(M);
+    }
+ok:
+    Py_INCREF(Py_None);
+    ret = Py_None;
+out:
+    for (int q = 0; q < 12; q++)
+        if (b[q].held) PyBuffer_Release(&b[q].b);
+    return ret;
+}
+
 static PyMethodDef methods[] = {
+    {"jacobian", jacobian, METH_VARARGS, "dF/dx of a system at points with per-row coefficients (see the source)."},
     {"dd_residual", dd_residual, METH_VARARGS, "Residuals of a system in complex double-double (see the source)."},
     {"make_plan", make_plan, METH_VARARGS, "Copy the index arrays of a batched parameter homotopy into a plan."},
     {"solve", solve, METH_VARARGS, "Evaluate and solve the linearized homotopy at every row (see the module source)."},

@@ -88,16 +88,35 @@ def dd_sums(levels, n_monomials: int, x: tuple, term_mono, coef: tuple, starts, 
     out = tuple(np.empty((N, G)) for _ in range(4))
     f64 = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
     i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
-    key = id(levels)
-    flat = _LEVELS.get(key)
-    if flat is None or flat[0] is not levels:
-        flat = (levels, _flat_levels(levels))
-        _LEVELS[key] = flat
-    _kernels.dd_residual(*flat[1], i64(term_mono), i64(starts), int(n_monomials), *(f64(v) for v in x),
+    _kernels.dd_residual(*_levels(levels), i64(term_mono), i64(starts), int(n_monomials), *(f64(v) for v in x),
                          *(f64(v) for v in coef), i64(rows), *out)
     return out
 
 
 _LEVELS: dict = {}
 
-__all__ = ["available", "make_plan", "linearized_solve", "dd_sums"]
+
+def _levels(levels):
+    key = id(levels)
+    flat = _LEVELS.get(key)
+    if flat is None or flat[0] is not levels:
+        flat = (levels, _flat_levels(levels))
+        _LEVELS[key] = flat
+    return flat[1]
+
+
+def jacobian_terms(c, x: np.ndarray, coef: np.ndarray, d_coef: np.ndarray, n_equations: int, n_variables: int):
+    """The kernel of :meth:`~synthesis.homotopy.system.System.jacobian_terms` (``c`` the
+    system's compiled index arrays, ``d_coef`` the coefficient of each differentiated
+    term): the same products, summed in the same order as ``np.add.reduceat``."""
+    N = x.shape[0]
+    coef = np.asarray(coef, dtype=complex)
+    rows = np.arange(N, dtype=np.int64) if coef.ndim == 2 else np.zeros(N, dtype=np.int64)
+    J = np.empty((N, n_equations * n_variables), dtype=complex)
+    i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
+    _kernels.jacobian(*_levels(c.levels), int(c.n_monomials), int(coef.shape[-1]), i64(d_coef), np.ascontiguousarray(c.d_factor, dtype=float),
+                      i64(c.d_mono), i64(c.d_starts), i64(c.d_targets), np.ascontiguousarray(x, dtype=complex),
+                      np.ascontiguousarray(np.atleast_2d(coef)), rows, J)
+    return J.reshape(N, n_equations, n_variables)
+
+__all__ = ["available", "make_plan", "linearized_solve", "dd_sums", "jacobian_terms"]

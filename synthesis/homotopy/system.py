@@ -265,13 +265,18 @@ class System:
         """dF/dx at points x (N, n) for term coefficients ``coef`` (K,) or (N, K)."""
         c = self._compiled
         N = x.shape[0]
+        d_coef = self.__dict__.get("_d_coef_index")
+        if d_coef is None:  # original term index of each derivative term, and its exponent factor
+            d_coef = (c.term_order[c.d_term], c.d_factor)
+            self._d_coef_index = d_coef
+        from . import kernels
+
+        if (kernels.available() and len(c.d_term) and x.dtype == complex and np.iscomplexobj(coef)
+                and np.ndim(coef) in (1, 2) and (np.ndim(coef) == 1 or coef.shape[0] == N)):
+            return kernels.jacobian_terms(c, x, coef, d_coef[0], self.n_equations, self.n_variables)
         M = self.monomials(x) if mono is None else mono
         J = np.zeros((N, self.n_equations * self.n_variables), dtype=M.dtype)
         if len(c.d_term):
-            d_coef = self.__dict__.get("_d_coef_index")
-            if d_coef is None:  # original term index of each derivative term, and its exponent factor
-                d_coef = (c.term_order[c.d_term], c.d_factor)
-                self._d_coef_index = d_coef
             dvals = coef[..., d_coef[0]] * d_coef[1] * M[:, c.d_mono]
             J[:, c.d_targets] = np.add.reduceat(dvals, c.d_starts, axis=1)
         return J.reshape(N, self.n_equations, self.n_variables)

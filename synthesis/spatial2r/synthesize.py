@@ -28,13 +28,13 @@ import numpy.random  # noqa: F401 - used by every solve (patches); imported here
 from ..errors import InputError, PoseError, SynthesisError
 from ..homotopy import Result, SolveOptions, solve
 from ..homotopy.certify import krawczyk_batch
-from ..homotopy.parameter import solve_parameter, solve_parameter_batch
+from ..homotopy.parameter import solve_parameter_batch
 from ..poses import Pose, as_poses
 from .degenerate import check_pose_set
 from .equations import GROUPS, UNKNOWNS, displacement_parameters
 from .mechanism import PERPENDICULAR_TOL, Mechanism
-from .precomputed import (SIGNS, RotationFamilyPath, coefficient_interpolant, displacement_quaternions, load_start,
-                          rotation_paths, sign_copy, sign_orbit)
+from .precomputed import (SIGNS, displacement_quaternions, family_point, load_start, rotation_paths, sign_copy,
+                          sign_orbit)
 
 #: Two canonical mechanisms whose axes agree to this (as lines, :func:`same_dyad`;
 #: relative) are the same mechanism.
@@ -517,30 +517,22 @@ def _parameter_solve(system, params: np.ndarray, seed: int, options: SolveOption
     """Track the stored sign-orbit representatives to the poses' parameters; with ``via``
     = (q, d) of a complex member, along the two legs start -> via -> target (when the
     first leg fails, its result is returned: its paths say so, and its solutions, at a
-    complex member, are not real). The direct solve is :func:`_parameter_solve_batch`
-    of one instance."""
+    complex member, are not real). Each leg is :func:`_parameter_solve_batch`'s
+    homotopy for one instance."""
     if via is None:
         return _parameter_solve_batch(system, np.asarray(params)[None, :], seed, options)[0]
     start = load_start()
     x0 = start.solutions[start.representatives]
     q1, d1 = displacement_quaternions(params)
-    q0, d0, p0 = start.q0, start.d0, start.parameters
-    leg = RotationFamilyPath(q0, d0, via[0], via[1])
-    first = solve_parameter(
-        system, p0, x0, None, path=leg, groups=GROUPS, seed=seed, endgame=False, options=options,
-        coefficients_of_s=coefficient_interpolant(leg, system), symmetries=_orbit_symmetries(),
-    )
+    vq, vd = np.asarray(via[0]), np.asarray(via[1])
+    first = solve_parameter_batch(system, x0, rotation_paths(start.q0, start.d0, vq[None], vd[None]),
+                                  family_point(vq, vd)[None], groups=GROUPS, seed=seed,
+                                  symmetries=_orbit_symmetries(), options=options)[0]
     if not first.success:
         return first
     x0 = np.array([q.solution for q in first.paths])
-    q0, d0 = via
-    p0 = leg(np.zeros(1))[0][0]
-    path = RotationFamilyPath(q0, d0, q1, d1)
-    return solve_parameter(
-        system, p0, x0, params,
-        path=path, groups=GROUPS, seed=seed, endgame=False, options=options,
-        coefficients_of_s=coefficient_interpolant(path, system), symmetries=_orbit_symmetries(),
-    )
+    return solve_parameter_batch(system, x0, rotation_paths(vq, vd, q1[None], d1[None]), np.asarray(params)[None],
+                                 groups=GROUPS, seed=seed, symmetries=_orbit_symmetries(), options=options)[0]
 
 
 def _parameter_solve_batch(system, params: np.ndarray, seed: int, options: SolveOptions) -> list[Result]:
