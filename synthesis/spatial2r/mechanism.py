@@ -77,6 +77,18 @@ def screw_transforms(u: np.ndarray, point: np.ndarray, theta: np.ndarray) -> np.
     return T
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for 3-vectors a (..., 3) and b (..., 3): the formulas of ``np.cross``
+    (a1 b2 - a2 b1, a2 b0 - a0 b2, a0 b1 - a1 b0) without its set-up cost."""
+    a = np.asarray(a)
+    b = np.asarray(b)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=np.result_type(a, b))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
 def _signed_angle(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> float:
     """Angle from a to b about ``axis`` (both projected onto the plane normal to it)."""
     a = a - np.dot(a, axis) * axis
@@ -88,14 +100,14 @@ def _signed_angles(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray
     """:func:`_signed_angle` from one vector a (3,) to each row of b (k, 3)."""
     a = a - np.dot(a, axis) * axis
     b = b - (b @ axis)[:, None] * axis
-    return np.arctan2(np.cross(a, b) @ axis, b @ a)
+    return np.arctan2(cross3(a, b) @ axis, b @ a)
 
 
 def _perpendicular(u: np.ndarray) -> np.ndarray:
     k = int(np.argmin(np.abs(u)))
     e = np.zeros(3)
     e[k] = 1.0
-    v = np.cross(u, e)
+    v = cross3(u, e)
     return v / np.linalg.norm(v)
 
 

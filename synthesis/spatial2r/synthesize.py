@@ -32,7 +32,7 @@ from ..homotopy.parameter import solve_parameter_batch
 from ..poses import Pose, as_poses
 from .degenerate import check_pose_set
 from .equations import GROUPS, UNKNOWNS, displacement_parameters
-from .mechanism import PERPENDICULAR_TOL, Mechanism
+from .mechanism import PERPENDICULAR_TOL, Mechanism, cross3
 from .precomputed import (SIGNS, displacement_quaternions, family_point, load_start, rotation_paths, sign_copy,
                           sign_orbit)
 
@@ -245,10 +245,10 @@ def solver_parameters(poses: Sequence, length_scale: float | None = None) -> tup
     ps = as_poses(poses)
     origin, L = _frame(ps, length_scale)
     shifted = []
-    for p in ps:
+    for p in ps:  # validated already: moved, not validated (and projected) again
         m = np.array(p.matrix)
         m[:3, 3] -= origin
-        shifted.append(m)
+        shifted.append(Pose(matrix=m, name=p.name, deviation=p.deviation))
     return displacement_parameters(shifted, L), origin, L
 
 
@@ -586,8 +586,8 @@ def same_dyad(a: Mechanism, b: Mechanism, L: float, origin=None, tol: float = SA
     differing by 1e-3 mm at |B| = 9e4 mm), while the lines themselves are well defined."""
     o = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
     for (ua, pa), (ub, pb) in (((a.F, a.B), (b.F, b.B)), ((a.W1, a.P1), (b.W1, b.P1))):
-        ma = np.cross(pa - o, ua) / L
-        mb = np.cross(pb - o, ub) / L
+        ma = cross3(pa - o, ua) / L
+        mb = cross3(pb - o, ub) / L
         if np.max(np.abs(ua - ub)) > tol or np.max(np.abs(ma - mb)) > tol * (1.0 + np.max(np.abs(ma))):
             return False
     return True
