@@ -230,23 +230,21 @@ def evaluate_sample(task: tuple) -> list[dict]:
     """The rows of one sample: ``task = (index, offsets, spec)``. A plain function of
     plain data, so that it runs in a worker process or on a Dask cluster."""
     index, offsets, spec = task
-    return evaluate_chunk(([index], np.atleast_2d(offsets), spec))
+    return evaluate_chunk(([index], np.atleast_2d(offsets), spec))[0]
 
 
-def evaluate_chunk(task: tuple) -> list[dict]:
-    """The rows of a chunk of samples, in order: ``task = (indices, offsets (k, d), spec)``.
-    The k pose triples are solved in one batch (:func:`~synthesis.spatial2r.synthesize_batch`,
-    the same content as one :func:`~synthesis.spatial2r.synthesize` call per triple), so
-    the rows do not depend on how the samples were cut into chunks."""
+def evaluate_chunk(task: tuple) -> list[list[dict]]:
+    """The rows of each sample of a chunk, in order: ``task = (indices, offsets (k, d),
+    spec)``; returns k lists of rows. The k pose triples are solved in one batch
+    (:func:`~synthesis.spatial2r.synthesize_batch`, the same content as one
+    :func:`~synthesis.spatial2r.synthesize` call per triple), so a sample's rows do not
+    depend on how the samples were cut into chunks."""
     indices, offsets, spec = task
     from .spatial2r import synthesize_batch
 
     poses = [perturbed_poses(spec, o) for o in offsets]
     results = synthesize_batch(poses, seed=0, errors="return")
-    rows: list[dict] = []
-    for index, o, r in zip(indices, offsets, results):
-        rows += _sample_rows(index, o, spec, r)
-    return rows
+    return [_sample_rows(index, o, spec, r) for index, o, r in zip(indices, offsets, results)]
 
 
 def _sample_rows(index, offsets, spec: SweepSpec, r) -> list[dict]:
@@ -333,12 +331,12 @@ def sweep(spec: SweepSpec, *, executor=None, progress: bool = True, chunk_size: 
     rows: list[dict] = []
     if executor is None:
         for t in tasks:
-            rows += evaluate_chunk(t)
+            rows += [r for sample in evaluate_chunk(t) for r in sample]
             bar.update(len(t[0]))
     else:
         futures = [executor.submit(evaluate_chunk, t) for t in tasks]
         for t, f in zip(tasks, futures):
-            rows += f.result()
+            rows += [r for sample in f.result() for r in sample]
             bar.update(len(t[0]))
     bar.close()
     df = pd.DataFrame(rows)
