@@ -1,0 +1,74 @@
+"""Benchmark of a design-space sweep (issue 14): `synthesis.sweep.sweep` of the bundled
+`synthesis/data/wpst_sweep.toml` without tuning, on a process pool.
+
+    nice python benchmarks/bench_sweep.py [--n 10000] [--workers 2]
+
+Prints the wall time of the sweep (the pool started and warmed up first), the samples per
+second, and, for the same samples on the same pool, the time of the synthesis alone
+(``synthesize_batch`` of the perturbed poses, nothing evaluated), so that the part of the
+sweep the solver takes is visible beside the part its rows take (plane N, the
+linear-law motion, the eight requirements).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def _solve_only(task) -> float:
+    from synthesis.spatial2r import synthesize_batch
+    from synthesis.sweep import perturbed_poses
+
+    offsets, spec = task
+    t0 = time.perf_counter()
+    synthesize_batch([perturbed_poses(spec, o) for o in offsets], errors="return")
+    return time.perf_counter() - t0
+
+
+def _warm(_):
+    from synthesis.sweep import SweepSpec, sweep
+
+    sweep(SweepSpec.from_mapping({"n": 2, "requirements": True}), progress=False)
+    return os.getpid()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=10_000)
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args(argv)
+
+    from synthesis.sweep import auto_chunk_size, read_sweep, samples, sweep
+
+    spec = replace(read_sweep(ROOT / "synthesis" / "data" / "wpst_sweep.toml"), n=args.n, tune=False)
+    print(f"{args.n} samples of wpst_sweep.toml, tune = false, {args.workers} processes; load average "
+          f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; chunk size {auto_chunk_size(args.n, args.workers)}")
+    with ProcessPoolExecutor(args.workers) as ex:
+        list(ex.map(_warm, range(args.workers)))
+        t0 = time.perf_counter()
+        table = sweep(spec, executor=ex, progress=False)
+        wall = time.perf_counter() - t0
+        offs = samples(spec)
+        size = auto_chunk_size(args.n, args.workers)
+        t0 = time.perf_counter()
+        cpu = sum(ex.map(_solve_only, [(offs[a:a + size], spec) for a in range(0, args.n, size)]))
+        wall_solve = time.perf_counter() - t0
+    print(f"sweep: {wall:.1f} s wall, {args.n / wall:.0f} samples/s; {len(table)} rows, "
+          f"{int(table['feasible'].sum())} feasible, {int((~table['certified'].fillna(True).astype(bool)).sum())} "
+          f"uncertified mechanisms")
+    print(f"the synthesis alone, same samples and pool: {wall_solve:.1f} s wall ({cpu:.1f} s in the workers), "
+          f"{100 * wall_solve / wall:.0f} % of the sweep")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
