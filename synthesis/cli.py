@@ -96,13 +96,14 @@ def _print_solution_table(result, source: str, out) -> None:
 def _check_urdf_args(args) -> None:
     """Refuse bad --urdf/--mechanism/--plane-n arguments before the solve (nothing written)."""
     from .errors import MechanismError
-    from .urdf import check_writable
 
     if args.urdf is None:
         for opt, val in (("--mechanism", args.mechanism), ("--plane-n", args.plane_n)):
             if val is not None:
                 raise InputError(f"{opt} {val} is given without --urdf PATH; add --urdf to export a mechanism")
         return
+    from .urdf import check_writable  # (and the XML modules: 30 ms of a solve's start-up when there is no URDF)
+
     if args.mechanism is not None and args.mechanism < 1:
         raise MechanismError(f"--mechanism {args.mechanism} does not exist: mechanisms are numbered from 1 as printed")
     if args.plane_n is not None and not math.isfinite(args.plane_n):
