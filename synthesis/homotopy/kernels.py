@@ -16,17 +16,22 @@ d/ds), the terms, the Jacobian, and Gaussian elimination with partial pivoting. 
 general: any system whose coefficients are a PolynomialMap with real coefficients of
 parameters that move along rational paths.
 
-The extension is built by ``pip install`` (``setup.py``). Without it (no compiler),
-:func:`available` is False and the numpy formulas of the same quantities are used:
-the same solutions, rounded differently.
+The extension is built by ``pip install`` (``setup.py``). Without it (no compiler), or
+with the environment variable ``SYNTHESIS_NO_KERNEL`` set, :func:`available` is False
+and the numpy formulas of the same quantities are used: the same solutions, rounded
+differently.
 """
 from __future__ import annotations
+
+import os
 
 import numpy as np
 
 try:  # built by setup.py
     from . import _kernels
 except ImportError:  # pragma: no cover - without a C compiler
+    _kernels = None
+if os.environ.get("SYNTHESIS_NO_KERNEL"):  # the numpy formulas, for comparison (benchmarks)
     _kernels = None
 
 
