@@ -98,6 +98,8 @@ def test_batch_inputs_and_errors():
     _same_content(out[0], synthesize(a))
     _same_content(out[2], synthesize(b))
     assert synthesize_batch([]) == []
+    for u, v in zip(synthesize_batch([a, b, a], chunk_size=2), synthesize_batch([a, b, a])):
+        _same_content(u, v)
     with pytest.raises(PoseError):
         synthesize_batch(np.zeros((2, 3, 4)))
 

@@ -300,6 +300,7 @@ def synthesize_batch(
     options: SolveOptions = SolveOptions(),
     system=None,
     errors: str = "raise",
+    chunk_size: int = 2048,
 ) -> list:
     """:func:`synthesize` (the fast parameter homotopy) for many pose triples at once.
 
@@ -315,6 +316,8 @@ def synthesize_batch(
     Returns one :class:`SynthesisResult` per triple, in order, with the same content as
     ``synthesize(triple, seed=seed, ...)`` (every computation is row by row, so a triple's
     result does not depend on the others); ``elapsed_s`` is the batch's time divided by N.
+    The triples go through the solver ``chunk_size`` at a time (memory: a chunk of 2048
+    holds 12,288 paths), which changes nothing in the results.
     A triple that :func:`synthesize` would refuse (degenerate, wrong count) raises its
     error with ``errors="raise"`` (default); with ``errors="return"`` the exception
     object takes that triple's place in the list and the others are solved.
@@ -336,12 +339,16 @@ def synthesize_batch(
             out[k] = exc
     if system is None:
         system = two_r_system()
-    if insts:
-        firsts = _parameter_solve_batch(system, np.array([i.params for i in insts]), seed, options)
-        done = _finish(system, insts, firsts, "parameter", seed, options, certify)
-        each = (time.perf_counter() - t0) / len(items)
-        for k, r in zip(good, done):
-            out[k] = replace(r, elapsed_s=each)
+    if chunk_size < 1:
+        raise InputError(f"chunk_size = {chunk_size!r} must be a positive number of triples")
+    done: list[SynthesisResult] = []
+    for a in range(0, len(insts), chunk_size):
+        part = insts[a:a + chunk_size]
+        firsts = _parameter_solve_batch(system, np.array([i.params for i in part]), seed, options)
+        done += _finish(system, part, firsts, "parameter", seed, options, certify)
+    each = (time.perf_counter() - t0) / max(1, len(items))
+    for k, r in zip(good, done):
+        out[k] = replace(r, elapsed_s=each)
     return out
 
 
