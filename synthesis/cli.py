@@ -150,13 +150,14 @@ def _print_fit_table(result, source: str, out) -> None:
 def _check_urdf_args(args) -> None:
     """Refuse bad --urdf/--mechanism/--plane-n arguments before the solve (nothing written)."""
     from .errors import MechanismError
-    from .urdf import check_writable
 
     if args.urdf is None:
         for opt, val in (("--mechanism", args.mechanism), ("--plane-n", args.plane_n)):
             if val is not None:
                 raise InputError(f"{opt} {val} is given without --urdf PATH; add --urdf to export a mechanism")
         return
+    from .urdf import check_writable  # (and the XML modules: 30 ms of a solve's start-up when there is no URDF)
+
     if args.mechanism is not None and args.mechanism < 1:
         raise MechanismError(f"--mechanism {args.mechanism} does not exist: mechanisms are numbered from 1 as printed")
     if args.plane_n is not None and not math.isfinite(args.plane_n):
@@ -372,6 +373,8 @@ def _cmd_sweep(args) -> int:
         spec = replace(spec, n=args.n)
     if args.seed is not None:
         spec = replace(spec, seed=args.seed)
+    if args.no_tune:
+        spec = replace(spec, tune=False)
     if args.workers < 1:
         raise InputError(f"--workers {args.workers}: give at least 1 worker process")
     if args.checkpoint_every < 1:
@@ -415,6 +418,7 @@ def _add_sweep_parser(sub) -> None:
                         "--seed); the table is the one an uninterrupted run writes")
     p.add_argument("--checkpoint-every", type=int, default=16, metavar="K", dest="checkpoint_every",
                    help="samples per checkpoint part file (default 16; a part is also written every 30 s)")
+    p.add_argument("--no-tune", action="store_true", help="evaluate the linear-law motion without tuning it (overrides the file)")
     p.add_argument("--top", type=int, default=10, metavar="K", help="rows of the ranked table to print")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)

@@ -238,17 +238,32 @@ def evaluate_sample(task: tuple) -> list[dict]:
     """The rows of one sample: ``task = (index, offsets, spec)``. A plain function of
     plain data, so that it runs in a worker process or on a Dask cluster."""
     index, offsets, spec = task
-    from .errors import SynthesisError
-    from .spatial2r import synthesize
+    return evaluate_chunk(([index], np.atleast_2d(offsets), spec))[0]
 
-    poses = perturbed_poses(spec, offsets)
+
+def evaluate_chunk(task: tuple) -> list[list[dict]]:
+    """The rows of each sample of a chunk, in order: ``task = (indices, offsets (k, d),
+    spec)``; returns k lists of rows. The k pose triples are solved in one batch
+    (:func:`~synthesis.spatial2r.synthesize_batch`, the same content as one
+    :func:`~synthesis.spatial2r.synthesize` call per triple), so a sample's rows do not
+    depend on how the samples were cut into chunks."""
+    indices, offsets, spec = task
+    from .spatial2r import synthesize_batch
+
+    poses = [perturbed_poses(spec, o) for o in offsets]
+    results = synthesize_batch(poses, seed=0, errors="return")
+    return [_sample_rows(index, o, spec, r) for index, o, r in zip(indices, offsets, results)]
+
+
+def _sample_rows(index, offsets, spec: SweepSpec, r) -> list[dict]:
+    """The rows of one sample from its synthesis result (or the error that refused it)."""
+    from .errors import SynthesisError
+
     base = {"sample": int(index)}
     for (k, name, _, _), v in zip(spec.dimensions, offsets):
         base[f"{spec.names[k]}_{name}"] = float(v)
-    try:
-        r = synthesize(poses, seed=0)
-    except SynthesisError as exc:
-        return [dict(base, mechanism=0, feasible=False, min_margin=-float("inf"), error=str(exc))]
+    if isinstance(r, SynthesisError):
+        return [dict(base, mechanism=0, feasible=False, min_margin=-float("inf"), error=str(r))]
     rows = []
     if not r.mechanisms:
         return [dict(base, mechanism=0, feasible=False, min_margin=-float("inf"), error="no real mechanism")]
@@ -312,30 +327,33 @@ def _rows_json(rows: list[dict]) -> str:
     return json.dumps(rows, default=_plain, allow_nan=True, separators=(",", ":"))
 
 
-def _results(todo, offs, spec, executor):
-    """``(sample, rows)`` of the samples ``todo`` as they finish (in order when ``executor`` is None).
+def _results(todo, offs, spec, executor, size: int):
+    """``(sample, rows)`` of the samples ``todo`` as they finish (in order when ``executor`` is None), solved in
+    chunks of ``size`` samples, one batch each (:func:`evaluate_chunk`, one task per chunk).
 
     Futures report through ``add_done_callback``, which ``concurrent.futures`` and Dask both
     have; the ones not yet finished are cancelled when the caller stops early (an interrupt)."""
+    chunks = [todo[a:a + size] for a in range(0, len(todo), size)]
+    tasks = [(c, offs[np.asarray(c, dtype=int)], spec) for c in chunks]
     if executor is None:
-        for i in todo:
-            yield i, evaluate_sample((i, offs[i], spec))
+        for task in tasks:
+            yield from zip(task[0], evaluate_chunk(task))
         return
     done: queue.Queue = queue.Queue()
     futures = []
     try:
-        for i in todo:
-            f = executor.submit(evaluate_sample, (i, offs[i], spec))
-            f.add_done_callback(lambda fut, i=i: done.put((i, fut)))
+        for k, task in enumerate(tasks):
+            f = executor.submit(evaluate_chunk, task)
+            f.add_done_callback(lambda fut, k=k: done.put((k, fut)))
             futures.append(f)
         for _ in futures:
-            i, f = done.get()
+            k, f = done.get()
             try:
-                rows = f.result()
+                per_sample = f.result()
             except BrokenExecutor as exc:
                 why = str(exc).strip().rstrip(".") or type(exc).__name__
                 raise SynthesisError(f"a worker process of the sweep died ({why})") from exc
-            yield i, rows
+            yield from zip(tasks[k][0], per_sample)
     finally:
         for f in futures:
             if not f.done():
@@ -343,14 +361,17 @@ def _results(todo, offs, spec, executor):
 
 
 def sweep(spec: SweepSpec, *, executor=None, progress: bool = True, checkpoint: "Checkpoint | None" = None,
-          resume: bool = False, checkpoint_every: int = 16):
+          resume: bool = False, checkpoint_every: int = 16, chunk_size: int | None = None):
     """Run the sweep and return a ``pandas.DataFrame`` ranked by ``min_margin``.
 
     ``executor``: any object with ``submit(fn, arg)`` returning futures with ``result()`` and
     ``add_done_callback`` — ``concurrent.futures`` executors and a Dask ``distributed.Client``
-    both qualify; None runs in this process. The table is assembled in sample order, so it does
-    not depend on where or in which order the samples ran (nor on a worker that died and whose
-    samples Dask ran again elsewhere).
+    both qualify; None runs in this process. The samples are solved in chunks, one batch each
+    (:func:`evaluate_chunk`, one task per chunk); ``chunk_size`` defaults to
+    :func:`auto_chunk_size` (about four chunks per worker). A sample's rows do not depend on its
+    chunk and the table is assembled in sample order, so it does not depend on where, in which
+    chunks or in which order the samples ran (nor on a worker that died and whose samples Dask
+    ran again elsewhere). The progress bar (tqdm) counts samples.
 
     ``checkpoint`` (a locked :class:`Checkpoint`): the finished samples are saved to it, a part
     file every ``checkpoint_every`` samples (and at least every 30 s, and on an interrupt);
@@ -363,11 +384,16 @@ def sweep(spec: SweepSpec, *, executor=None, progress: bool = True, checkpoint: 
     offs = samples(spec)
     done: dict[int, list[dict]] = {} if checkpoint is None else checkpoint.load(resume=resume)
     todo = [i for i in range(spec.n) if i not in done]
+    size = chunk_size or auto_chunk_size(spec.n, _workers(executor))
+    if isinstance(size, bool) or not isinstance(size, int) or size < 1:
+        raise InputError(f"sweep: chunk_size = {size!r} must be a positive whole number of samples")
+    if checkpoint is not None:
+        size = min(size, checkpoint_every)  # a part file after every chunk at the most
     bar = _bar(spec.n, progress, initial=len(done))
     pending: dict[int, list[dict]] = {}
     last = time.monotonic()
     try:
-        with closing(_results(todo, offs, spec, executor)) as results:
+        with closing(_results(todo, offs, spec, executor, size)) as results:
             for i, rows in results:
                 done[i] = pending[i] = json.loads(_rows_json(rows))
                 bar.update(1)
@@ -389,6 +415,32 @@ def sweep(spec: SweepSpec, *, executor=None, progress: bool = True, checkpoint: 
     df = df.sort_values(["min_margin", "sample", "mechanism"], ascending=[False, True, True], kind="mergesort")
     df.insert(0, "rank", np.arange(1, len(df) + 1))
     return df.reset_index(drop=True)
+
+
+def auto_chunk_size(n: int, workers: int) -> int:
+    """Samples per batch: about four chunks per worker (the last chunks balance the load,
+    and the bar moves), at least 8 samples (a batch amortises the solver's per-call
+    work) and at most 1024 (memory)."""
+    return int(min(1024, max(8, math.ceil(n / (4 * max(1, workers))))))
+
+
+def _workers(executor) -> int:
+    """How many workers an executor runs (1 for none; ``concurrent.futures`` pools and a
+    Dask ``distributed.Client`` are asked, others count as the machine's cores)."""
+    import os
+
+    if executor is None:
+        return 1
+    for attr in ("_max_workers",):
+        if isinstance(getattr(executor, attr, None), int):
+            return int(getattr(executor, attr))
+    info = getattr(executor, "nthreads", None)
+    if callable(info):
+        try:
+            return max(1, sum(info().values()))
+        except Exception:  # noqa: BLE001 - a client that cannot say
+            pass
+    return os.cpu_count() or 1
 
 
 # -- checkpoints --------------------------------------------------------------------------------
@@ -590,6 +642,6 @@ def write_table(df, out_dir: str | Path) -> tuple[Path, Path]:
     return csv, parquet
 
 
-__all__ = ["SweepSpec", "read_sweep", "samples", "perturbed_poses", "evaluate_sample", "sweep", "write_table",
-           "run_sweep", "Checkpoint", "CHECKPOINT_DIR", "spec_fingerprint", "spec_hash", "process_pool", "OFFSETS",
-           "CONSTRAINTS"]
+__all__ = ["SweepSpec", "read_sweep", "samples", "perturbed_poses", "evaluate_sample", "evaluate_chunk",
+           "auto_chunk_size", "sweep", "write_table", "run_sweep", "Checkpoint", "CHECKPOINT_DIR", "spec_fingerprint",
+           "spec_hash", "process_pool", "OFFSETS", "CONSTRAINTS"]

@@ -28,10 +28,11 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..errors import SolverError
+from . import kernels
 from .homotopy import patch_tangent_basis
 from .result import REGULAR, Result
 from .solve import SolveOptions, _resolve_groups, run_paths
-from .system import System
+from .system import System, runs
 
 PathFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
@@ -67,7 +68,7 @@ class _FusedTerms:
         self.x_mono = c.term_mono[k_sorted[order]]
         self.a = pm.coeffs.real[order].astype(float)
         eqs = eq[order]
-        self.eq_present, self.eq_starts = np.unique(eqs, return_index=True)
+        self.eq_present, self.eq_starts = runs(eqs)
         # jacobian pairs: for each pair, each derivative term of its system term
         d_by_term: dict[int, list[int]] = {}
         for j, kpos in enumerate(c.d_term):
@@ -85,7 +86,7 @@ class _FusedTerms:
         self.j_p_mono = self.p_mono[jj]
         self.j_x_mono = c.d_mono[dd]
         self.j_a = self.a[jj] * c.d_factor[dd]
-        self.j_present, self.j_starts = np.unique(tgt, return_index=True)
+        self.j_present, self.j_starts = runs(tgt)
         self.n_eq = system.n_equations
         self.n = n
         self.x_levels = c.levels
@@ -180,6 +181,151 @@ class ParameterHomotopy:
         return y @ self._q()[1]
 
 
+@dataclass(frozen=True)
+class RationalPaths:
+    """B paths in a space of k values (parameters or coefficients), each value a rational
+    function of the path parameter s: for path b and value j,
+
+        p_bj(s) = N_bj(s) / D_{b, u_j}(s)^e,
+
+    ``numerator`` (B, m + 1, k) and ``denominator`` (B, r + 1, G) hold the polynomial
+    coefficients by increasing power of s, ``uses`` (k,) the denominator of each value
+    and ``power`` the exponent e. Called with s (P,) and the path of each row,
+    ``member`` (P,), it returns (p, dp/ds), both (P, k), by Horner's rule (the
+    derivative with it: q' <- q' s + q, q <- q s + a_j) and the quotient rule
+    d(N / D^e) = (N' - e N D' / D) / D^e; every operation is row by row, so a row's
+    values do not depend on the other rows.
+    """
+
+    numerator: np.ndarray
+    denominator: np.ndarray
+    uses: np.ndarray
+    power: int = 1
+
+    @property
+    def n_members(self) -> int:
+        return int(self.numerator.shape[0])
+
+    def take(self, members) -> "RationalPaths":
+        """Some of the paths."""
+        members = np.asarray(members)
+        return RationalPaths(self.numerator[members], self.denominator[members], self.uses, self.power)
+
+    @staticmethod
+    def _horner(a: np.ndarray, member: np.ndarray, s: np.ndarray):
+        """Values and s-derivatives of the polynomials a[member] (P, deg + 1, k) at s (P,)."""
+        sc = s[:, None]
+        deg = a.shape[1] - 1
+        val = a[member, deg]
+        der = np.zeros_like(val)
+        for j in range(deg - 1, -1, -1):
+            der = der * sc + val
+            val = val * sc + a[member, j]
+        return val, der
+
+    def __call__(self, s: np.ndarray, member: np.ndarray):
+        s = np.asarray(s, dtype=complex)
+        num, dnum = self._horner(self.numerator, member, s)
+        den, dden = self._horner(self.denominator, member, s)
+        inv = (1.0 / den)[:, self.uses]
+        e = self.power
+        w = inv if e == 1 else inv**e
+        return num * w, (dnum - e * num * dden[:, self.uses] * inv) * w
+
+
+@dataclass(frozen=True)
+class BatchParameterHomotopy:
+    """H(X, s) = F(X; p_b(s)) for many instances b of one family at once, on the same
+    random patches: path i belongs to instance ``member[i]``, whose parameters move along
+    ``path`` (:class:`RationalPaths`, s = 1 the start, s = 0 the target).
+
+    The interface of :class:`ParameterHomotopy` (``evaluate``, ``lift``), plus
+    :meth:`subset`, the homotopy of some of the rows (the tracker calls it for the active
+    paths, :func:`~synthesis.homotopy.tracker.restrict`), and :meth:`linearized`, the
+    evaluation and the linear solve of a predictor stage or Newton iteration in one call
+    (compiled, :mod:`synthesis.homotopy.kernels`, when the extension is built).
+    """
+
+    system: System
+    patches: np.ndarray
+    path: RationalPaths
+    member: np.ndarray
+    shared: dict | None = None  # tangent basis and kernel plan, built once for all subsets
+
+    def _shared(self) -> dict:
+        if self.shared is None:
+            from .system import PolynomialMap
+
+            Q = patch_tangent_basis(self.patches, self.system.n_equations)
+            pm = getattr(self.system._coeff_fn, "__self__", None)
+            plan = kernels.make_plan(self.system, pm, Q, self.path) if isinstance(pm, PolynomialMap) else None
+            object.__setattr__(self, "shared", {"Q": Q, "QT": np.ascontiguousarray(Q.T), "plan": plan})
+        return self.shared
+
+    def subset(self, idx: np.ndarray) -> "BatchParameterHomotopy":
+        return BatchParameterHomotopy(self.system, self.patches, self.path, self.member[idx], self._shared())
+
+    def evaluate(self, X: np.ndarray, s: np.ndarray, need_t: bool = True, need_h: bool = True):
+        Q = self._shared()["Q"]
+        S = self.system
+        p, dp = self.path(np.asarray(s, dtype=complex), self.member)
+        if need_t:
+            coef, dcoef = S.coefficients_and_derivative(p, dp)
+        else:
+            coef, dcoef = S.coefficients(p), None
+        M = S.monomials(X)
+        H = S.evaluate_terms(X, coef, M) if need_h else None
+        Hs = S.evaluate_terms(X, dcoef, M) if need_t else None
+        return H, S.jacobian_terms(X, coef, M) @ Q, Hs
+
+    def linearized(self, X: np.ndarray, s: np.ndarray, ds: np.ndarray | None, newton: bool):
+        """One evaluation and linear solve at the rows (X, s): with ``newton``, the Newton
+        correction dX = -Q (H_X Q)^-1 H and, when ``ds`` (ds/dτ) is given, the velocity
+        v = -Q (H_X Q)^-1 H_s ds; without, the velocity only. Returns (dx, v, ok)."""
+        from .tracker import solve_batch
+
+        sh = self._shared()
+        want_v = ds is not None
+        if sh["plan"] is not None:
+            from .kernels import linearized_solve
+
+            return linearized_solve(sh["plan"], X, s, ds, self.member, self.path, newton, want_v)
+        H, A, Hs = self.evaluate(X, s, need_t=want_v or not newton, need_h=newton)
+        if newton:
+            rhs = np.stack([-H, -Hs * ds[:, None]], axis=2) if want_v else -H[..., None]
+        else:
+            rhs = (-Hs * ds[:, None])[..., None]
+        y, ok = solve_batch(A, rhs)
+        if newton:
+            return self.lift(y[:, :, 0]), (self.lift(y[:, :, 1]) if want_v else None), ok
+        return None, self.lift(y[:, :, 0]), ok
+
+    def lift(self, y: np.ndarray) -> np.ndarray:
+        return y @ self._shared()["QT"]
+
+
+def _start_points(system: System, start_solutions) -> np.ndarray:
+    """The start solutions as a complex (S, n) array, checked against the system."""
+    if not system.is_square:
+        raise SolverError(f"the system has {system.n_equations} equations in {system.n_variables} unknowns; it must be square")
+    x0 = np.atleast_2d(np.asarray(start_solutions, dtype=complex))
+    if x0.shape[1] != system.n_variables:
+        raise SolverError(f"start solutions have {x0.shape[1]} coordinates; the system has {system.n_variables} unknowns")
+    return x0
+
+
+def _random_patches(gidx, n: int, seed: int) -> np.ndarray:
+    """One random unit complex patch per group (rows (m, n + m)), drawn from ``seed``."""
+    rng = np.random.default_rng(seed)
+    m = len(gidx)
+    patches = np.zeros((m, n + m), dtype=complex)
+    for g, cols in enumerate(gidx):
+        full = list(cols) + [n + g]
+        z = rng.standard_normal(len(full)) + 1j * rng.standard_normal(len(full))
+        patches[g, full] = z / np.linalg.norm(z)
+    return patches
+
+
 def _homogeneous_start(x: np.ndarray, gidx, patches: np.ndarray, n: int) -> np.ndarray:
     """Affine points (S, n) -> homogeneous coordinates on the patches (S, n + m)."""
     S = x.shape[0]
@@ -226,11 +372,7 @@ def solve_parameter(
     draws the patches. Returns a :class:`Result` with ``start_system="parameter"``.
     """
     t0 = time.perf_counter()
-    if not system.is_square:
-        raise SolverError(f"the system has {system.n_equations} equations in {system.n_variables} unknowns; it must be square")
-    x0 = np.atleast_2d(np.asarray(start_solutions, dtype=complex))
-    if x0.shape[1] != system.n_variables:
-        raise SolverError(f"start solutions have {x0.shape[1]} coordinates; the system has {system.n_variables} unknowns")
+    x0 = _start_points(system, start_solutions)
     if path is None:
         if target_parameters is None:
             raise SolverError("give target_parameters or a path")
@@ -238,13 +380,8 @@ def solve_parameter(
     if target_parameters is None:
         target_parameters = path(np.zeros(1))[0][0]
     gidx = _resolve_groups(system, groups)
-    rng = np.random.default_rng(seed)
-    n, m = system.n_variables, len(gidx)
-    patches = np.zeros((m, n + m), dtype=complex)
-    for g, cols in enumerate(gidx):
-        full = list(cols) + [n + g]
-        z = rng.standard_normal(len(full)) + 1j * rng.standard_normal(len(full))
-        patches[g, full] = z / np.linalg.norm(z)
+    n = system.n_variables
+    patches = _random_patches(gidx, n, seed)
     hom = ParameterHomotopy(system.homogenize(gidx), path, patches, coefficients_of_s)
     S = _homogeneous_start(x0, gidx, patches, n)
     t_setup = time.perf_counter()
@@ -265,6 +402,59 @@ def solve_parameter(
         timings={"setup_s": t_setup - t0, "track_s": t_done - t_setup},
         collisions=collisions,
     )
+
+
+def solve_parameter_batch(
+    system: System,
+    start_solutions: np.ndarray,
+    paths: RationalPaths,
+    target_parameters: np.ndarray,
+    *,
+    groups=None,
+    seed: int = 0,
+    symmetries: Sequence[Callable[[np.ndarray], np.ndarray]] = (),
+    options: SolveOptions = SolveOptions(),
+) -> list[Result]:
+    """:func:`solve_parameter` (``endgame=False``) for B instances of one family at once:
+    the S start solutions are tracked along the B parameter paths ``paths``
+    (:class:`RationalPaths`, s = 1 the start, s = 0 the target) to the B targets
+    (``target_parameters`` (B, n_p), p_b(0), used to classify the endpoints), all S B
+    paths in one loop (:func:`~synthesis.homotopy.solve.run_paths_batch`).
+
+    Returns one :class:`Result` per instance, equal to what :func:`solve_parameter` with
+    the same ``seed`` (patches) and that instance's coefficients gives; ``elapsed_s`` and
+    ``timings`` are those of the whole batch divided by B.
+    """
+    from .solve import run_paths_batch
+
+    t0 = time.perf_counter()
+    x0 = _start_points(system, start_solutions)
+    P1 = np.atleast_2d(np.asarray(target_parameters, dtype=complex))
+    B = P1.shape[0]
+    if paths.n_members != B:
+        raise SolverError(f"{paths.n_members} parameter paths for {B} targets; give one path per target")
+    gidx = _resolve_groups(system, groups)
+    n = system.n_variables
+    patches = _random_patches(gidx, n, seed)
+    Ns = x0.shape[0]
+    member = np.repeat(np.arange(B), Ns)
+    hom = BatchParameterHomotopy(system.homogenize(gidx), patches, paths, member)
+    S = np.tile(_homogeneous_start(x0, gidx, patches, n), (B, 1))
+    t_setup = time.perf_counter()
+    out = run_paths_batch(system, P1[member], hom, S, gidx, options, [Ns] * B, symmetries=symmetries)
+    t_done = time.perf_counter()
+    names = tuple(system.variable_names)
+    grp = tuple(tuple(system.variable_names[i] for i in g) for g in gidx)
+    return [
+        Result(
+            variables=names, paths=paths, solutions=sols, start_system="parameter", groups=grp,
+            bezout_number=Ns, seed=seed, gamma=complex("nan"), real_tol=options.real_tol,
+            elapsed_s=(t_done - t0) / B,
+            timings={"setup_s": (t_setup - t0) / B, "track_s": (t_done - t_setup) / B},
+            collisions=collisions,
+        )
+        for paths, sols, collisions in out
+    ]
 
 
 @dataclass(frozen=True)
@@ -370,4 +560,5 @@ def monodromy(
     )
 
 
-__all__ = ["ParameterHomotopy", "linear_path", "solve_parameter", "monodromy", "MonodromyResult"]
+__all__ = ["ParameterHomotopy", "BatchParameterHomotopy", "RationalPaths", "linear_path", "solve_parameter",
+           "solve_parameter_batch", "monodromy", "MonodromyResult"]

@@ -114,12 +114,24 @@ def solve_batch(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return X, ok
 
 
+def restrict(hom, idx: np.ndarray):
+    """The homotopy for the rows ``idx`` of the current batch: a homotopy with per-path
+    data (each path its own target, :class:`~synthesis.homotopy.parameter.BatchParameterHomotopy`)
+    has a ``subset`` method; any other homotopy is the same for every row."""
+    sub = getattr(hom, "subset", None)
+    return hom if sub is None else sub(idx)
+
+
 def _norm(v: np.ndarray) -> np.ndarray:
     return np.max(np.abs(v), axis=1)
 
 
 def velocity(hom, X, tau, r, pm):
     """dX/dτ at the points X for the curve ``pm``; returns (v, ok)."""
+    lin = getattr(hom, "linearized", None)
+    if lin is not None:  # evaluation and solve in one call
+        _, v, ok = lin(X, pm.s(tau, r), pm.ds(tau, r), newton=False)
+        return v, ok
     _, A, Hs = hom.evaluate(X, pm.s(tau, r), need_h=False)
     y, ok = solve_batch(A, (-Hs * pm.ds(tau, r)[:, None])[..., None])
     return hom.lift(y[..., 0]), ok
@@ -153,13 +165,19 @@ def newton(hom, X, s, tol, max_iter, ds=None, kappa=None):
     for k in range(max_iter):
         if live.size == 0:
             break
-        H, A, Hs = hom.evaluate(X[live], s[live], need_t=want_v)
-        if want_v:
-            rhs = np.stack([-H, -Hs * ds[live][:, None]], axis=2)
+        h = hom if live.size == N else restrict(hom, live)
+        lin = getattr(h, "linearized", None)
+        if lin is not None:  # evaluation and solve in one call
+            dx, vk, ok = lin(X[live], s[live], ds[live] if want_v else None, newton=True)
         else:
-            rhs = -H[..., None]
-        sol, ok = solve_batch(A, rhs)
-        dx = hom.lift(sol[:, :, 0])
+            H, A, Hs = h.evaluate(X[live], s[live], need_t=want_v)
+            if want_v:
+                rhs = np.stack([-H, -Hs * ds[live][:, None]], axis=2)
+            else:
+                rhs = -H[..., None]
+            sol, ok = solve_batch(A, rhs)
+            dx = hom.lift(sol[:, :, 0])
+            vk = hom.lift(sol[:, :, 1]) if want_v else None
         dn = np.where(ok, _norm(dx) / (1.0 + _norm(X[live])), np.inf)
         X[live[ok]] += dx[ok]
         iters[live] += 1
@@ -181,7 +199,7 @@ def newton(hom, X, s, tol, max_iter, ds=None, kappa=None):
         prev[live] = dn
         done = ok & (left < tol) & contracting
         if want_v:
-            v[live[done]] = hom.lift(sol[done, :, 1])
+            v[live[done]] = vk[done]
         conv[live[done]] = True
         live = live[~done & ok & contracting]
     return X, conv, iters, first, v
@@ -245,7 +263,7 @@ def track(hom, X0, tau0, tau1, pm=LogRadial, r=None, options: TrackerOptions = T
             break
         kap = kappa[idx]
         accept, Xc, tn, vn, newstep, reached = advance(
-            hom, pm, X[idx], tau[idx], v[idx], step[idx], tau1[idx], r[idx], o, kap
+            hom if idx.size == N else restrict(hom, idx), pm, X[idx], tau[idx], v[idx], step[idx], tau1[idx], r[idx], o, kap
         )
         kappa[idx] = kap
         a = idx[accept]
@@ -260,4 +278,4 @@ def track(hom, X0, tau0, tau1, pm=LogRadial, r=None, options: TrackerOptions = T
     return {"X": X, "tau": tau, "status": status, "steps": steps, "rejected": rejected, "step": step, "v": v}
 
 
-__all__ = ["TrackerOptions", "track", "advance", "newton", "velocity", "solve_batch", "LogRadial", "Linear", "Circle", "STATUS_TEXT"]
+__all__ = ["TrackerOptions", "track", "advance", "newton", "velocity", "solve_batch", "restrict", "LogRadial", "Linear", "Circle", "STATUS_TEXT"]

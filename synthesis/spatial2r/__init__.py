@@ -2,11 +2,12 @@
 through more than three poses (``synthesize_approximate``, issue 15)."""
 from .equations import GROUPS, LABELS, UNKNOWNS, ConstraintEquations, constraint_equations, displacement_parameters
 from .mechanism import Mechanism, random_mechanism, rotation_matrices, screw_transforms
-from .synthesize import SynthesisResult, SynthesizedMechanism, synthesize, two_r_system
+from .synthesize import SynthesisResult, SynthesizedMechanism, synthesize, synthesize_batch, two_r_system
 from .approximate import ApproximateResult, FittedMechanism, synthesize_approximate  # n poses (issue 15)
 
 __all__ = [
     "synthesize",
+    "synthesize_batch",
     "SynthesisResult",
     "SynthesizedMechanism",
     "Mechanism",

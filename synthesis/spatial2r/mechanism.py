@@ -77,6 +77,18 @@ def screw_transforms(u: np.ndarray, point: np.ndarray, theta: np.ndarray) -> np.
     return T
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for 3-vectors a (..., 3) and b (..., 3): the formulas of ``np.cross``
+    (a1 b2 - a2 b1, a2 b0 - a0 b2, a0 b1 - a1 b0) without its set-up cost."""
+    a = np.asarray(a)
+    b = np.asarray(b)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=np.result_type(a, b))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
 def _signed_angle(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> float:
     """Angle from a to b about ``axis`` (both projected onto the plane normal to it)."""
     a = a - np.dot(a, axis) * axis
@@ -84,11 +96,18 @@ def _signed_angle(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> float:
     return float(np.arctan2(np.dot(axis, np.cross(a, b)), np.dot(a, b)))
 
 
+def _signed_angles(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """:func:`_signed_angle` from one vector a (3,) to each row of b (k, 3)."""
+    a = a - np.dot(a, axis) * axis
+    b = b - (b @ axis)[:, None] * axis
+    return np.arctan2(cross3(a, b) @ axis, b @ a)
+
+
 def _perpendicular(u: np.ndarray) -> np.ndarray:
     k = int(np.argmin(np.abs(u)))
     e = np.zeros(3)
     e[k] = 1.0
-    v = np.cross(u, e)
+    v = cross3(u, e)
     return v / np.linalg.norm(v)
 
 
@@ -282,6 +301,22 @@ class Mechanism:
         pos = float(np.linalg.norm(Tr[:3, 3] - T[:3, 3]))
         rot = float(np.max(np.abs(Tr[:3, :3] - T[:3, :3])))
         return th1, th2, pos, rot
+
+    def joint_angles_many(self, T: np.ndarray) -> np.ndarray:
+        """:meth:`joint_angles` for poses T (k, 4, 4) at once: (k, 4) rows (θ1, θ2,
+        position residual mm, rotation residual), by the same construction."""
+        T = np.asarray(T, dtype=float)
+        R1j = T[:, :3, :3] @ self.T1[:3, :3].T
+        F, W = self.F, self.W1
+        Wj = R1j @ W
+        th1 = _signed_angles(W, Wj, F)
+        Rrest = rotation_matrices(F, -th1) @ R1j
+        u = _perpendicular(W)
+        th2 = _signed_angles(u, Rrest @ u, W)
+        Tr = self.forward(th1, th2)
+        pos = np.linalg.norm(Tr[:, :3, 3] - T[:, :3, 3], axis=1)
+        rot = np.max(np.abs(Tr[:, :3, :3] - T[:, :3, :3]), axis=(1, 2))
+        return np.stack([th1, th2, pos, rot], axis=1)
 
     def inverse(self, T, *, rotation_length: float | None = None, grid: int = 24) -> InverseSolution:
         """The joint angles (θ1, θ2) that reach the pose ``T`` (4x4), or come closest.

@@ -166,13 +166,9 @@ def coefficient_interpolant(path: RotationFamilyPath, system, degree: int = 6, c
     pm = getattr(system._coeff_fn, "__self__", None)
     if not isinstance(pm, PolynomialMap):
         return None
-    # which displacement each term coefficient depends on: 0 (none), 1 (j = 2), 2 (j = 3)
-    uses = np.zeros(pm.n_outputs, dtype=np.int64)
-    for e, r in zip(pm.exponents, pm.rows):
-        j = 1 if e[:12].any() else (2 if e[12:].any() else 0)
-        if j and uses[r] and uses[r] != j:
-            return None
-        uses[r] = max(uses[r], j)
+    uses = _coefficient_groups(pm)
+    if uses is None:
+        return None
     q0, q1 = np.asarray(path.q0), np.asarray(path.q1)
     dq = q0 - q1
     # n_j(s) = (q1 + s dq) . (q1 + s dq) = a + b s + c s^2
@@ -224,6 +220,56 @@ def coefficient_interpolant(path: RotationFamilyPath, system, degree: int = 6, c
     if np.max(np.abs(got - exact)) > check_tol * (1.0 + np.max(np.abs(exact))):
         return None
     return f
+
+
+def _coefficient_groups(pm) -> np.ndarray | None:
+    """Which displacement each term coefficient depends on: 0 (none), 1 (j = 2), 2 (j = 3);
+    None when a coefficient depends on both."""
+    uses = np.zeros(pm.n_outputs, dtype=np.int64)
+    for e, r in zip(pm.exponents, pm.rows):
+        j = 1 if e[:12].any() else (2 if e[12:].any() else 0)
+        if j and uses[r] and uses[r] != j:
+            return None
+        uses[r] = max(uses[r], j)
+    return uses
+
+
+def rotation_paths(q0, d0, q1, d1):
+    """The parameters along B rotation-family paths at once, exactly, as rational
+    functions of s (:class:`~synthesis.homotopy.parameter.RationalPaths`): from the
+    member (q0, d0) at s = 1 to the members (q1 (B, 2, 4), d1 (B, 2, 3)) at s = 0,
+
+        q_j(s) = q1_j + s dq_j,   R_1j(s) = M(q_j(s)) / n_j(s),   d_1j(s) = d1_j + s dd_j,
+
+    with dq = q0 - q1, dd = d0 - d1, n_j = q_j . q_j and M_ab(q) = q^T T_ab q, so that
+    the numerator of R_1j is q1^T T q1 + 2 s q1^T T dq + s^2 dq^T T dq (T symmetric) and
+    its denominator n_j(s) = q1.q1 + 2 s q1.dq + s^2 dq.dq; d_1j has denominator 1.
+    The same parameters as :class:`RotationFamilyPath` (the parameter vector is laid out
+    as in :func:`family_point`)."""
+    from ..homotopy.parameter import RationalPaths
+
+    q1 = np.asarray(q1, dtype=complex)
+    d1 = np.asarray(d1, dtype=complex)
+    B = q1.shape[0]
+    dq = np.asarray(q0, dtype=complex)[None] - q1  # (B, 2, 4)
+    dd = np.asarray(d0, dtype=complex)[None] - d1
+    num = np.zeros((B, 3, 24), dtype=complex)
+    den = np.zeros((B, 3, 3), dtype=complex)  # (path, power of s, denominator: 1, n_2, n_3)
+    den[:, 0, 0] = 1.0
+    for j, (r0, t0) in enumerate(((0, 9), (12, 21))):
+        a, b = q1[:, j], dq[:, j]
+        for k, M in enumerate((np.einsum("xyij,bi,bj->bxy", _T, a, a),
+                               2.0 * np.einsum("xyij,bi,bj->bxy", _T, a, b),
+                               np.einsum("xyij,bi,bj->bxy", _T, b, b))):
+            num[:, k, r0:r0 + 9] = M.reshape(B, 9)
+        num[:, 0, t0:t0 + 3] = d1[:, j]
+        num[:, 1, t0:t0 + 3] = dd[:, j]
+        den[:, 0, 1 + j] = np.sum(a * a, axis=-1)
+        den[:, 1, 1 + j] = 2.0 * np.sum(a * b, axis=-1)
+        den[:, 2, 1 + j] = np.sum(b * b, axis=-1)
+    uses = np.zeros(24, dtype=np.int64)
+    uses[0:9], uses[12:21] = 1, 2
+    return RationalPaths(num, den, uses, 1)
 
 
 def family_point(q: np.ndarray, d: np.ndarray) -> np.ndarray:
@@ -345,6 +391,7 @@ __all__ = [
     "family_point",
     "random_member",
     "coefficient_interpolant",
+    "rotation_paths",
 ]
 
 

@@ -18,18 +18,23 @@ residual of reaching each pose are reported.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Sequence
 
 import numpy as np
 
-from ..errors import InputError, PoseError
+import numpy.random  # noqa: F401 - used by every solve (patches); imported here, not in the first call
+
+from ..errors import InputError, PoseError, SynthesisError
 from ..homotopy import Result, SolveOptions, solve
+from ..homotopy.certify import krawczyk_batch
+from ..homotopy.parameter import solve_parameter_batch
 from ..poses import Pose, as_poses
 from .degenerate import check_pose_set
 from .equations import GROUPS, UNKNOWNS, displacement_parameters
-from .mechanism import PERPENDICULAR_TOL, Mechanism
-from .precomputed import SIGNS
+from .mechanism import PERPENDICULAR_TOL, Mechanism, cross3
+from .precomputed import (SIGNS, displacement_quaternions, family_point, load_start, rotation_paths, sign_copy,
+                          sign_orbit)
 
 #: Two canonical mechanisms whose axes agree to this (as lines, :func:`same_dyad`;
 #: relative) are the same mechanism.
@@ -240,10 +245,10 @@ def solver_parameters(poses: Sequence, length_scale: float | None = None) -> tup
     ps = as_poses(poses)
     origin, L = _frame(ps, length_scale)
     shifted = []
-    for p in ps:
+    for p in ps:  # validated already: moved, not validated (and projected) again
         m = np.array(p.matrix)
         m[:3, 3] -= origin
-        shifted.append(m)
+        shifted.append(Pose(matrix=m, name=p.name, deviation=p.deviation))
     return displacement_parameters(shifted, L), origin, L
 
 
@@ -278,6 +283,100 @@ def synthesize(
         (default: the cached one of :func:`two_r_system`).
     """
     t0 = time.perf_counter()
+    if method not in ("parameter", "multihomogeneous"):
+        raise InputError(f"method = {method!r} is not known; use 'parameter' (default) or 'multihomogeneous'")
+    inst = _prepare(poses, length_scale)
+    if system is None:
+        system = two_r_system()
+    first = _parameter_solve(system, inst.params, seed, options) if method == "parameter" else None
+    out = _finish(system, [inst], [first], method, seed, options, certify)[0]
+    return replace(out, elapsed_s=time.perf_counter() - t0)
+
+
+def synthesize_batch(
+    poses,
+    *,
+    seed: int = 0,
+    certify: bool = True,
+    length_scale: float | None = None,
+    options: SolveOptions = SolveOptions(),
+    system=None,
+    errors: str = "raise",
+    chunk_size: int = 2048,
+) -> list:
+    """:func:`synthesize` (the fast parameter homotopy) for many pose triples at once.
+
+    ``poses``: an array (N, 3, 4, 4) or a sequence of N pose triples (each as
+    :func:`synthesize` takes them). The 6 N parameter-homotopy paths (6 sign orbits per
+    triple) are tracked together in one vectorised loop, each with its own adaptive step
+    (finished paths leave the active set; :func:`~synthesis.homotopy.parameter.solve_parameter_batch`),
+    classified together, and every real solution of every triple is certified in one
+    batched Krawczyk test (:func:`~synthesis.homotopy.certify.krawczyk_batch`). Only the
+    triples whose paths failed or jumped go on, one by one, to the detour and, if need
+    be, the full 264-path homotopy, exactly as in :func:`synthesize`.
+
+    Returns one :class:`SynthesisResult` per triple, in order, with the same content as
+    ``synthesize(triple, seed=seed, ...)`` (every computation is row by row, so a triple's
+    result does not depend on the others); ``elapsed_s`` is the batch's time divided by N.
+    The triples go through the solver ``chunk_size`` at a time (memory: a chunk of 2048
+    holds 12,288 paths), which changes nothing in the results.
+    A triple that :func:`synthesize` would refuse (degenerate, wrong count) raises its
+    error with ``errors="raise"`` (default); with ``errors="return"`` the exception
+    object takes that triple's place in the list and the others are solved.
+    """
+    t0 = time.perf_counter()
+    if errors not in ("raise", "return"):
+        raise InputError(f"errors = {errors!r} is not known; use 'raise' or 'return'")
+    items = _triples(poses)
+    out: list = [None] * len(items)
+    good: list[int] = []
+    insts: list[_Instance] = []
+    for k, item in enumerate(items):
+        try:
+            insts.append(_prepare(item, length_scale))
+            good.append(k)
+        except SynthesisError as exc:
+            if errors == "raise":
+                raise
+            out[k] = exc
+    if system is None:
+        system = two_r_system()
+    if chunk_size < 1:
+        raise InputError(f"chunk_size = {chunk_size!r} must be a positive number of triples")
+    done: list[SynthesisResult] = []
+    for a in range(0, len(insts), chunk_size):
+        part = insts[a:a + chunk_size]
+        firsts = _parameter_solve_batch(system, np.array([i.params for i in part]), seed, options)
+        done += _finish(system, part, firsts, "parameter", seed, options, certify)
+    each = (time.perf_counter() - t0) / max(1, len(items))
+    for k, r in zip(good, done):
+        out[k] = replace(r, elapsed_s=each)
+    return out
+
+
+def _triples(poses) -> list:
+    """The pose triples of :func:`synthesize_batch`'s argument."""
+    if isinstance(poses, np.ndarray):
+        if poses.ndim != 4 or poses.shape[2:] != (4, 4):
+            raise PoseError(f"poses of shape {poses.shape}: give an array (N, 3, 4, 4) or a list of pose triples")
+        return list(poses)
+    try:
+        return list(poses)
+    except TypeError:
+        raise PoseError(f"poses = {poses!r}: give an array (N, 3, 4, 4) or a list of pose triples") from None
+
+
+@dataclass(frozen=True)
+class _Instance:
+    """One validated pose triple and the solver's view of it."""
+
+    poses: tuple
+    params: np.ndarray
+    origin: np.ndarray
+    L: float
+
+
+def _prepare(poses, length_scale) -> _Instance:
     ps = as_poses(poses)
     if len(ps) > 3:  # more than three poses: the best fit, synthesis.spatial2r.approximate (issue 15)
         from .approximate import synthesize_approximate
@@ -288,17 +387,55 @@ def synthesize(
             f"a spatial 2R synthesis takes at least 3 key poses, got {len(ps)}; give three (the exact solve, e.g. "
             "points 1, 4 and 8) or more (the best fit)"
         )
-    if method not in ("parameter", "multihomogeneous"):
-        raise InputError(f"method = {method!r} is not known; use 'parameter' (default) or 'multihomogeneous'")
     check_pose_set(ps)
     params, origin, L = solver_parameters(ps, length_scale)
-    if system is None:
-        system = two_r_system()
+    return _Instance(tuple(ps), params, origin, L)
+
+
+def _finish(system, insts, firsts, method: str, seed: int, options: SolveOptions, certify: bool) -> list[SynthesisResult]:
+    """From the first solve of each instance (the direct parameter homotopy, or None for
+    ``method="multihomogeneous"``) to its :class:`SynthesisResult`: the detour and the full
+    solve where paths failed or jumped, the real solutions as canonical mechanisms (one
+    per sign orbit, dyads compared as lines), all certified in one batched Krawczyk test."""
+    staged = [_stages(system, inst, first, method, seed, options) for inst, first in zip(insts, firsts)]
+    certs: list = [None] * sum(len(st["found"]) for st in staged)
+    if certify and certs:
+        xs = np.array([f["x"] for st in staged for f in st["found"]])
+        ps = np.array([inst.params for inst, st in zip(insts, staged) for _ in st["found"]])
+        certs = krawczyk_batch(system, xs, ps)
+    out = []
+    k = 0
+    for inst, st in zip(insts, staged):
+        mechs = []
+        for f in st["found"]:
+            mechs.append(_synthesized(f, inst, certs[k]))
+            k += 1
+        mechs.sort(key=lambda m: m.L2)
+        out.append(SynthesisResult(
+            poses=inst.poses,
+            mechanisms=tuple(mechs),
+            solve=st["result"],
+            length_scale=inst.L,
+            origin=inst.origin,
+            elapsed_s=0.0,
+            real_solutions=st["n_real"],
+            method=method,
+            fell_back=st["fell_back"],
+            full_solve=st["full"] if (method == "parameter" and st["full"] is not None) else None,
+            detour_solve=st["detour"],
+            notes=tuple(st["notes"]),
+        ))
+    return out
+
+
+def _stages(system, inst: _Instance, result, method: str, seed: int, options: SolveOptions) -> dict:
+    """The solves of one instance after its first (detour, full solve) and its distinct
+    real mechanisms (dicts: canonical mechanism, solution, sign copies, paths, solutions)."""
+    params = inst.params
     fell_back = False
     notes: list[str] = []
     full = detour = None
     if method == "parameter":
-        result = _parameter_solve(system, params, seed, options)
         bad = _bad_paths(result)
         if bad:  # all orbits along another path, through a random complex member of the family
             rng = np.random.default_rng([seed, 17])
@@ -340,6 +477,7 @@ def synthesize(
                 add(sol.x.real, {_sign_pattern(sol.x.real)}, sol.path_indices, sol)
 
     # back to mm, one canonical mechanism per sign orbit (dyads compared as lines)
+    ps, L, origin = inst.poses, inst.L, inst.origin
     found: list[dict] = []
     for x, copies, idx, sol in cands:
         F, B, W, P = x[0:3], x[3:6] * L + origin, x[6:9], x[9:12] * L + origin
@@ -353,63 +491,39 @@ def synthesize(
         else:
             found.append({"mech": mech, "x": x, "copies": set(copies), "paths": list(idx), "sols": [sol]})
     n_real = sum(len(f["copies"]) for f in found)
-    for k, f in enumerate(found):
+    for f in found:
         if len(f["copies"]) < 4:
             notes.append(f"the mechanism with L2 = {f['mech'].L2:.4f} mm: the full solve reached {len(f['copies'])} of "
                          "its 4 sign copies (the others are exact copies under F -> -F, W1 -> -W1), so real_solutions "
                          "is not 4 x the number of mechanisms")
-    mechs = []
-    evaluator = None
-    if certify and found:
-        from ..homotopy.certify import IntervalEvaluator, krawczyk
+    return {"result": result, "detour": detour, "full": full, "fell_back": fell_back, "notes": notes,
+            "found": found, "n_real": n_real}
 
-        evaluator = IntervalEvaluator(system, params)  # interval coefficients, once per solve
-    for f in found:
-        mech, xs = f["mech"], f["x"]
-        angles = []
-        resid = []
-        for p in ps:
-            th1, th2, dp, dr = mech.joint_angles(p.matrix)
-            angles.append((th1, th2))
-            resid.append((dp, dr))
-        angles = np.array(angles)
-        angles[0] = 0.0  # pose 1 is the reference by construction
-        cert = krawczyk(system, xs, params, evaluator=evaluator) if certify else None
-        sols = f["sols"]
-        mechs.append(
-            SynthesizedMechanism(
-                mechanism=mech,
-                joint_angles=angles,
-                pose_residuals=np.array(resid),
-                equation_residual=float(max(q.residual for q in sols)),
-                condition=float(max(q.condition for q in sols)),
-                paths=tuple(sorted(f["paths"])),
-                certified=bool(cert is not None and cert.certified),
-                certificate=cert,
-                backward_error=float(max(q.backward_error for q in sols)),
-                length_scale=L,
-            )
-        )
-    mechs.sort(key=lambda m: m.L2)
-    return SynthesisResult(
-        poses=tuple(ps),
-        mechanisms=tuple(mechs),
-        solve=result,
-        length_scale=L,
-        origin=origin,
-        elapsed_s=time.perf_counter() - t0,
-        real_solutions=n_real,
-        method=method,
-        fell_back=fell_back,
-        full_solve=full if (method == "parameter" and full is not None) else None,
-        detour_solve=detour,
-        notes=tuple(notes),
+
+def _synthesized(f: dict, inst: _Instance, cert) -> SynthesizedMechanism:
+    """One found mechanism with its joint angles at every pose, the forward-kinematics
+    residual of reaching each, and its certificate."""
+    mech = f["mech"]
+    ja = mech.joint_angles_many(np.array([p.matrix for p in inst.poses]))
+    angles = ja[:, :2].copy()
+    resid = ja[:, 2:]
+    angles[0] = 0.0  # pose 1 is the reference by construction
+    sols = f["sols"]
+    return SynthesizedMechanism(
+        mechanism=mech,
+        joint_angles=angles,
+        pose_residuals=resid,
+        equation_residual=float(max(q.residual for q in sols)),
+        condition=float(max(q.condition for q in sols)),
+        paths=tuple(sorted(f["paths"])),
+        certified=bool(cert is not None and cert.certified),
+        certificate=cert,
+        backward_error=float(max(q.backward_error for q in sols)),
+        length_scale=inst.L,
     )
 
 
 def _orbit_symmetries():
-    from .precomputed import SIGNS, sign_copy
-
     return [lambda x, a=a, b=b: sign_copy(x, a, b) for a, b in SIGNS[1:]]
 
 
@@ -417,31 +531,35 @@ def _parameter_solve(system, params: np.ndarray, seed: int, options: SolveOption
     """Track the stored sign-orbit representatives to the poses' parameters; with ``via``
     = (q, d) of a complex member, along the two legs start -> via -> target (when the
     first leg fails, its result is returned: its paths say so, and its solutions, at a
-    complex member, are not real)."""
-    from ..homotopy.parameter import solve_parameter
-    from .precomputed import RotationFamilyPath, coefficient_interpolant, displacement_quaternions, load_start
-
+    complex member, are not real). Each leg is :func:`_parameter_solve_batch`'s
+    homotopy for one instance."""
+    if via is None:
+        return _parameter_solve_batch(system, np.asarray(params)[None, :], seed, options)[0]
     start = load_start()
     x0 = start.solutions[start.representatives]
     q1, d1 = displacement_quaternions(params)
-    q0, d0, p0 = start.q0, start.d0, start.parameters
-    if via is not None:
-        leg = RotationFamilyPath(q0, d0, via[0], via[1])
-        first = solve_parameter(
-            system, p0, x0, None, path=leg, groups=GROUPS, seed=seed, endgame=False, options=options,
-            coefficients_of_s=coefficient_interpolant(leg, system), symmetries=_orbit_symmetries(),
-        )
-        if not first.success:
-            return first
-        x0 = np.array([q.solution for q in first.paths])
-        q0, d0 = via
-        p0 = leg(np.zeros(1))[0][0]
-    path = RotationFamilyPath(q0, d0, q1, d1)
-    return solve_parameter(
-        system, p0, x0, params,
-        path=path, groups=GROUPS, seed=seed, endgame=False, options=options,
-        coefficients_of_s=coefficient_interpolant(path, system), symmetries=_orbit_symmetries(),
-    )
+    vq, vd = np.asarray(via[0]), np.asarray(via[1])
+    first = solve_parameter_batch(system, x0, rotation_paths(start.q0, start.d0, vq[None], vd[None]),
+                                  family_point(vq, vd)[None], groups=GROUPS, seed=seed,
+                                  symmetries=_orbit_symmetries(), options=options)[0]
+    if not first.success:
+        return first
+    x0 = np.array([q.solution for q in first.paths])
+    return solve_parameter_batch(system, x0, rotation_paths(vq, vd, q1[None], d1[None]), np.asarray(params)[None],
+                                 groups=GROUPS, seed=seed, symmetries=_orbit_symmetries(), options=options)[0]
+
+
+def _parameter_solve_batch(system, params: np.ndarray, seed: int, options: SolveOptions) -> list[Result]:
+    """The direct parameter homotopy for B instances at once (params (B, 24)): the stored
+    sign-orbit representatives tracked along the rotation-family path from the stored
+    member to each target (:func:`~synthesis.spatial2r.precomputed.rotation_paths`,
+    :func:`~synthesis.homotopy.parameter.solve_parameter_batch`)."""
+    start = load_start()
+    x0 = start.solutions[start.representatives]
+    qd = [displacement_quaternions(p) for p in params]
+    paths = rotation_paths(start.q0, start.d0, np.array([q for q, _ in qd]), np.array([d for _, d in qd]))
+    return solve_parameter_batch(system, x0, paths, params, groups=GROUPS, seed=seed,
+                                 symmetries=_orbit_symmetries(), options=options)
 
 
 def _bad_paths(result: Result) -> tuple[int, ...]:
@@ -469,8 +587,6 @@ def _sign_pattern(x: np.ndarray) -> tuple[int, int]:
 
 def _in_orbit(x: np.ndarray, y: np.ndarray, tol: float = SAME_MECHANISM_TOL) -> bool:
     """Whether x is one of the four sign copies of y (relative max-norm)."""
-    from .precomputed import sign_orbit
-
     scale = 1.0 + np.max(np.abs(y))
     return bool(np.min(np.max(np.abs(sign_orbit(y) - x), axis=1)) <= tol * scale)
 
@@ -484,8 +600,8 @@ def same_dyad(a: Mechanism, b: Mechanism, L: float, origin=None, tol: float = SA
     differing by 1e-3 mm at |B| = 9e4 mm), while the lines themselves are well defined."""
     o = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
     for (ua, pa), (ub, pb) in (((a.F, a.B), (b.F, b.B)), ((a.W1, a.P1), (b.W1, b.P1))):
-        ma = np.cross(pa - o, ua) / L
-        mb = np.cross(pb - o, ub) / L
+        ma = cross3(pa - o, ua) / L
+        mb = cross3(pb - o, ub) / L
         if np.max(np.abs(ua - ub)) > tol or np.max(np.abs(ma - mb)) > tol * (1.0 + np.max(np.abs(ma))):
             return False
     return True
@@ -506,4 +622,17 @@ def two_r_system():
     return _SYSTEM
 
 
-__all__ = ["synthesize", "solver_parameters", "SynthesisResult", "SynthesizedMechanism", "two_r_system", "UNKNOWNS"]
+def _set_up() -> None:
+    """The one-time set-up of a solve, done when this module is imported (about 20 ms
+    here) rather than in the first call: the system and its homogenization for GROUPS,
+    and the stored start instance."""
+    from ..homotopy.solve import _resolve_groups
+
+    S = two_r_system()
+    S.homogenize(_resolve_groups(S, GROUPS))
+    load_start()
+
+
+_set_up()
+
+__all__ = ["synthesize", "synthesize_batch", "solver_parameters", "SynthesisResult", "SynthesizedMechanism", "two_r_system", "UNKNOWNS"]

@@ -1,0 +1,717 @@
+/* Compiled inner loop of the batched parameter homotopy (synthesis.homotopy.kernels).
+ *
+ * For each row i (a path at the point X_i, parameter-path position s_i, of instance
+ * member_i) it evaluates, in the order of synthesis/homotopy/system.py:
+ *
+ *   p(s), dp/ds   the parameters along the path, rational in s:
+ *                 p_j(s) = N_j(s) / D_{u_j}(s)   (numerators and denominators by power of s)
+ *   c(p), dc/ds   the term coefficients, a PolynomialMap of p (monomials of p along its
+ *                 monomial tree, forward mode for the derivative: d(u v) = du v + u dv)
+ *   H, H_s, dH/dX the homogenized system's terms: H = sum_k c_k X^{e_k}, its Jacobian from
+ *                 the differentiated terms, and A = dH/dX Q (Q: basis of the patches'
+ *                 tangent space, stored sparse)
+ *
+ * and solves the linearized system A y = b by Gaussian elimination with partial pivoting
+ * (largest |re| + |im|, as LAPACK's izamax), for b = -H (Newton) and/or b = -H_s ds/dtau
+ * (the velocity of the Davidenko equation), returning dX = Q y. Rows are independent:
+ * a row's result does not depend on the other rows. Every operation is plain IEEE double
+ * arithmetic (no fast-math), so the results are those of the same formulas in numpy up
+ * to the order of summation.
+ *
+ * The interface is the buffer protocol only (no numpy headers): C-contiguous arrays of
+ * int64, float64 and complex128, checked by item size.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <complex.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef double complex cplx;
+
+typedef struct {
+    /* parameters along the path */
+    Py_ssize_t n_p, p_deg, p_groups, d_deg;
+    int64_t *p_uses; /* (n_p,) denominator of each parameter */
+    /* PolynomialMap of the coefficients */
+    Py_ssize_t n_pmono, n_plev, n_tc, n_out, n_present;
+    int64_t *pl_idx, *pl_parent, *pl_var; /* monomial tree, in order */
+    int64_t *t_mono;                      /* (n_tc,) monomial of each coefficient term, sorted by output */
+    double *t_coef;                       /* (n_tc,) its value */
+    int64_t *t_starts, *t_present;        /* groups of consecutive terms -> output */
+    /* the homogenized system */
+    Py_ssize_t nx, n_xmono, n_xlev, n_terms, n_eq, n_d, n_dgroups;
+    int64_t *xl_idx, *xl_parent, *xl_var;
+    int64_t *term_coef; /* (n_terms,) coefficient index (original order) of each sorted term */
+    int64_t *term_mono, *eq_starts;
+    int64_t *d_coef; /* (n_d,) coefficient index of each derivative term */
+    double *d_factor;
+    int64_t *d_mono, *d_starts, *d_targets;
+    /* tangent basis Q (nx, n) as triplets */
+    Py_ssize_t n, n_q;
+    int64_t *q_row, *q_col;
+    cplx *q_val;
+} Plan;
+
+static void plan_free(PyObject *cap) {
+    Plan *P = (Plan *)PyCapsule_GetPointer(cap, "synthesis.kernels.plan");
+    if (!P) return;
+    void **fields[] = {(void **)&P->p_uses, (void **)&P->pl_idx, (void **)&P->pl_parent, (void **)&P->pl_var,
+                       (void **)&P->t_mono, (void **)&P->t_coef, (void **)&P->t_starts, (void **)&P->t_present,
+                       (void **)&P->xl_idx, (void **)&P->xl_parent, (void **)&P->xl_var, (void **)&P->term_coef,
+                       (void **)&P->term_mono, (void **)&P->eq_starts, (void **)&P->d_coef, (void **)&P->d_factor,
+                       (void **)&P->d_mono, (void **)&P->d_starts, (void **)&P->d_targets, (void **)&P->q_row,
+                       (void **)&P->q_col, (void **)&P->q_val};
+    for (size_t k = 0; k < sizeof(fields) / sizeof(fields[0]); k++) free(*fields[k]);
+    free(P);
+}
+
+/* copy a contiguous buffer of the given item size; returns the element count or -1 */
+static Py_ssize_t copy_buffer(PyObject *obj, Py_ssize_t itemsize, void **dst) {
+    Py_buffer v;
+    if (PyObject_GetBuffer(obj, &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return -1;
+    if (v.itemsize != itemsize) {
+        PyErr_Format(PyExc_TypeError, "kernel plan: an array has item size %zd, expected %zd", v.itemsize, itemsize);
+        PyBuffer_Release(&v);
+        return -1;
+    }
+    Py_ssize_t n = v.len / itemsize;
+    *dst = malloc(v.len > 0 ? (size_t)v.len : 1);
+    if (!*dst) {
+        PyBuffer_Release(&v);
+        PyErr_NoMemory();
+        return -1;
+    }
+    memcpy(*dst, v.buf, (size_t)v.len);
+    PyBuffer_Release(&v);
+    return n;
+}
+
+static PyObject *make_plan(PyObject *self, PyObject *args) {
+    PyObject *o[22];
+    Py_ssize_t p_deg, d_deg, p_groups, nx, n, n_eq;
+    if (!PyArg_ParseTuple(args, "nnnnnnOOOOOOOOOOOOOOOOOOOOOO", &p_deg, &d_deg, &p_groups, &nx, &n, &n_eq, &o[0], &o[1],
+                          &o[2], &o[3], &o[4], &o[5], &o[6], &o[7], &o[8], &o[9], &o[10], &o[11], &o[12], &o[13],
+                          &o[14], &o[15], &o[16], &o[17], &o[18], &o[19], &o[20], &o[21]))
+        return NULL;
+    Plan *P = calloc(1, sizeof(Plan));
+    if (!P) return PyErr_NoMemory();
+    PyObject *cap = PyCapsule_New(P, "synthesis.kernels.plan", plan_free);
+    if (!cap) {
+        free(P);
+        return NULL;
+    }
+    P->p_deg = p_deg;
+    P->d_deg = d_deg;
+    P->p_groups = p_groups;
+    P->nx = nx;
+    P->n = n;
+    P->n_eq = n_eq;
+    Py_ssize_t c;
+#define TAKE(k, size, field, count)                                    \
+    if ((c = copy_buffer(o[k], size, (void **)&P->field)) < 0) goto fail; \
+    count = c;
+    Py_ssize_t dummy;
+    TAKE(0, 8, p_uses, P->n_p);
+    TAKE(1, 8, pl_idx, P->n_plev);
+    TAKE(2, 8, pl_parent, dummy);
+    TAKE(3, 8, pl_var, dummy);
+    TAKE(4, 8, t_mono, P->n_tc);
+    TAKE(5, 8, t_coef, dummy);
+    TAKE(6, 8, t_starts, P->n_present);
+    TAKE(7, 8, t_present, dummy);
+    TAKE(8, 8, xl_idx, P->n_xlev);
+    TAKE(9, 8, xl_parent, dummy);
+    TAKE(10, 8, xl_var, dummy);
+    TAKE(11, 8, term_coef, P->n_terms);
+    TAKE(12, 8, term_mono, dummy);
+    TAKE(13, 8, eq_starts, dummy);
+    TAKE(14, 8, d_coef, P->n_d);
+    TAKE(15, 8, d_factor, dummy);
+    TAKE(16, 8, d_mono, dummy);
+    TAKE(17, 8, d_starts, P->n_dgroups);
+    TAKE(18, 8, d_targets, dummy);
+    TAKE(19, 8, q_row, P->n_q);
+    TAKE(20, 8, q_col, dummy);
+    TAKE(21, 16, q_val, dummy);
+#undef TAKE
+    (void)dummy;
+    /* monomial counts: one more than the largest index */
+    P->n_pmono = 1;
+    for (Py_ssize_t k = 0; k < P->n_plev; k++)
+        if (P->pl_idx[k] + 1 > P->n_pmono) P->n_pmono = P->pl_idx[k] + 1;
+    for (Py_ssize_t k = 0; k < P->n_tc; k++)
+        if (P->t_mono[k] + 1 > P->n_pmono) P->n_pmono = P->t_mono[k] + 1;
+    P->n_xmono = 1;
+    for (Py_ssize_t k = 0; k < P->n_xlev; k++)
+        if (P->xl_idx[k] + 1 > P->n_xmono) P->n_xmono = P->xl_idx[k] + 1;
+    P->n_out = 0;
+    for (Py_ssize_t k = 0; k < P->n_terms; k++)
+        if (P->term_coef[k] + 1 > P->n_out) P->n_out = P->term_coef[k] + 1;
+    for (Py_ssize_t k = 0; k < P->n_present; k++)
+        if (P->t_present[k] + 1 > P->n_out) P->n_out = P->t_present[k] + 1;
+    return cap;
+fail:
+    Py_DECREF(cap);
+    return NULL;
+}
+
+#define LANES 4
+typedef double v4 __attribute__((vector_size(8 * LANES)));
+typedef struct {
+    v4 r, i;
+} cv;
+static inline __attribute__((always_inline)) cv cv_zero(void) { return (cv){{0.0}, {0.0}}; }
+static inline __attribute__((always_inline)) cv cv_one(void) {
+    cv z = cv_zero();
+    for (int l = 0; l < LANES; l++) z.r[l] = 1.0;
+    return z;
+}
+static inline __attribute__((always_inline)) cv cv_add(cv a, cv b) { return (cv){a.r + b.r, a.i + b.i}; }
+static inline __attribute__((always_inline)) cv cv_sub(cv a, cv b) { return (cv){a.r - b.r, a.i - b.i}; }
+/* (ar + i ai)(br + i bi) = (ar br - ai bi) + i (ar bi + ai br): C's product under -fcx-fortran-rules */
+static inline __attribute__((always_inline)) cv cv_mul(cv a, cv b) { return (cv){a.r * b.r - a.i * b.i, a.r * b.i + a.i * b.r}; }
+static inline __attribute__((always_inline)) cv cv_scale(cv a, double f) { return (cv){a.r * f, a.i * f}; }
+static inline __attribute__((always_inline)) cv cv_gather(const cplx *const *base, Py_ssize_t off) {
+    cv z;
+    for (int l = 0; l < LANES; l++) {
+        z.r[l] = creal(base[l][off]);
+        z.i[l] = cimag(base[l][off]);
+    }
+    return z;
+}
+
+
+typedef struct {
+    Py_buffer b;
+    int held;
+} Buf;
+
+static int get(PyObject *o, Buf *b, Py_ssize_t itemsize, int writable, const char *name) {
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(o, &b->b, flags) < 0) return -1;
+    b->held = 1;
+    if (b->b.itemsize != itemsize) {
+        PyErr_Format(PyExc_TypeError, "kernel: %s has item size %zd, expected %zd", name, b->b.itemsize, itemsize);
+        return -1;
+    }
+    return 0;
+}
+
+/* Gaussian elimination with partial pivoting (largest |re| + |im|, the first such row, as LAPACK's
+ * izamax) on every lane at once: A (n x n) y = B (n x k), row-major, lanes elementwise; each lane
+ * swaps its own rows. ok[l] is cleared where a pivot is zero or not finite. */
+static inline __attribute__((always_inline)) void lu_solve_lanes(cv *A, cv *B, Py_ssize_t n, Py_ssize_t k, int *ok) {
+    for (Py_ssize_t j = 0; j < n; j++) {
+        cv inv;
+        for (int l = 0; l < LANES; l++) {
+            Py_ssize_t piv = j;
+            double best = fabs(A[j * n + j].r[l]) + fabs(A[j * n + j].i[l]);
+            for (Py_ssize_t i = j + 1; i < n; i++) {
+                double v = fabs(A[i * n + j].r[l]) + fabs(A[i * n + j].i[l]);
+                if (v > best) {
+                    best = v;
+                    piv = i;
+                }
+            }
+            if (!(best > 0.0) || !isfinite(best)) ok[l] = 0;
+            if (piv != j) {
+                for (Py_ssize_t c = 0; c < n; c++) {
+                    double tr = A[j * n + c].r[l], ti = A[j * n + c].i[l];
+                    A[j * n + c].r[l] = A[piv * n + c].r[l];
+                    A[j * n + c].i[l] = A[piv * n + c].i[l];
+                    A[piv * n + c].r[l] = tr;
+                    A[piv * n + c].i[l] = ti;
+                }
+                for (Py_ssize_t c = 0; c < k; c++) {
+                    double tr = B[j * k + c].r[l], ti = B[j * k + c].i[l];
+                    B[j * k + c].r[l] = B[piv * k + c].r[l];
+                    B[j * k + c].i[l] = B[piv * k + c].i[l];
+                    B[piv * k + c].r[l] = tr;
+                    B[piv * k + c].i[l] = ti;
+                }
+            }
+            cplx z = 1.0 / (A[j * n + j].r[l] + I * A[j * n + j].i[l]);
+            inv.r[l] = creal(z);
+            inv.i[l] = cimag(z);
+        }
+        for (Py_ssize_t i = j + 1; i < n; i++) {
+            cv f = cv_mul(A[i * n + j], inv);
+            for (Py_ssize_t c = j + 1; c < n; c++) A[i * n + c] = cv_sub(A[i * n + c], cv_mul(f, A[j * n + c]));
+            for (Py_ssize_t c = 0; c < k; c++) B[i * k + c] = cv_sub(B[i * k + c], cv_mul(f, B[j * k + c]));
+        }
+    }
+    for (Py_ssize_t j = n - 1; j >= 0; j--) {
+        cv inv;
+        for (int l = 0; l < LANES; l++) {
+            cplx z = 1.0 / (A[j * n + j].r[l] + I * A[j * n + j].i[l]);
+            inv.r[l] = creal(z);
+            inv.i[l] = cimag(z);
+        }
+        for (Py_ssize_t c = 0; c < k; c++) {
+            cv acc = B[j * k + c];
+            for (Py_ssize_t i = j + 1; i < n; i++) acc = cv_sub(acc, cv_mul(A[j * n + i], B[i * k + c]));
+            B[j * k + c] = cv_mul(acc, inv);
+        }
+    }
+}
+
+/* the rows of solve(); compiled twice (AVX2 where the processor has it, and the baseline): the
+ * arithmetic is elementwise IEEE double either way, without fused multiply-adds, so both give
+ * the same bits */
+__attribute__((target_clones("avx2", "default"))) static void solve_rows(
+    const Plan *P, Py_ssize_t N, const cplx *X, const cplx *S, const cplx *DS, const int64_t *mem, const cplx *PN,
+    const cplx *PD, cplx *DX, cplx *V, unsigned char *OK, Py_ssize_t nB_num, Py_ssize_t nB_den, int newton,
+    int want_v, cv *work) {
+    const Py_ssize_t nx = P->nx, n = P->n, ne = P->n_eq, np_ = P->n_p;
+    const Py_ssize_t pstride = (P->p_deg + 1) * np_, dstride = (P->d_deg + 1) * P->p_groups;
+    const int need_h = newton, need_t = (!newton) || want_v;
+    const Py_ssize_t k = (newton && want_v) ? 2 : 1;
+    cv *p = work, *dp = p + np_, *den = dp + np_, *dden = den + P->p_groups;
+    cv *Mp = dden + P->p_groups, *dMp = Mp + P->n_pmono, *cf = dMp + P->n_pmono, *dcf = cf + P->n_out;
+    cv *Mx = dcf + P->n_out, *H = Mx + P->n_xmono, *Hs = H + ne, *J = Hs + ne, *A = J + ne * nx;
+    cv *Bm = A + ne * n;
+    for (Py_ssize_t r0 = 0; r0 < N; r0 += LANES) {
+        Py_ssize_t row[LANES];
+        int valid[LANES];
+        const cplx *pn[LANES], *pd[LANES], *xr[LANES];
+        for (int l = 0; l < LANES; l++) {
+            row[l] = (r0 + l < N) ? r0 + l : N - 1;
+            int64_t m = mem[row[l]];
+            valid[l] = (m >= 0 && m < nB_num && m < nB_den);
+            xr[l] = X + row[l] * nx;
+            for (Py_ssize_t j = 0; valid[l] && j < nx; j++) valid[l] = isfinite(creal(xr[l][j])) && isfinite(cimag(xr[l][j]));
+            if (!valid[l]) m = 0;
+            pn[l] = PN + m * pstride;
+            pd[l] = PD + m * dstride;
+        }
+        cv s = cv_zero();
+        for (int l = 0; l < LANES; l++) {
+            s.r[l] = creal(S[row[l]]);
+            s.i[l] = cimag(S[row[l]]);
+        }
+        /* denominators and parameters along the path (Horner, derivative alongside) */
+        for (Py_ssize_t g = 0; g < P->p_groups; g++) {
+            cv val = cv_gather(pd, P->d_deg * P->p_groups + g), der = cv_zero();
+            for (Py_ssize_t j = P->d_deg - 1; j >= 0; j--) {
+                der = cv_add(cv_mul(der, s), val);
+                val = cv_add(cv_mul(val, s), cv_gather(pd, j * P->p_groups + g));
+            }
+            den[g] = val;
+            dden[g] = der;
+        }
+        cv inv[8];
+        for (Py_ssize_t g = 0; g < P->p_groups && g < 8; g++) { /* 1 / D per lane: C complex division */
+            for (int l = 0; l < LANES; l++) {
+                cplx z = 1.0 / (den[g].r[l] + I * den[g].i[l]);
+                inv[g].r[l] = creal(z);
+                inv[g].i[l] = cimag(z);
+            }
+        }
+        for (Py_ssize_t i = 0; i < np_; i++) {
+            cv val = cv_gather(pn, P->p_deg * np_ + i), der = cv_zero();
+            for (Py_ssize_t j = P->p_deg - 1; j >= 0; j--) {
+                der = cv_add(cv_mul(der, s), val);
+                val = cv_add(cv_mul(val, s), cv_gather(pn, j * np_ + i));
+            }
+            int64_t g = P->p_uses[i];
+            p[i] = cv_mul(val, inv[g]);
+            dp[i] = cv_mul(cv_sub(der, cv_mul(cv_mul(val, dden[g]), inv[g])), inv[g]);
+        }
+        /* coefficients: monomials of p, then sums of integer multiples */
+        Mp[0] = cv_one();
+        dMp[0] = cv_zero();
+        for (Py_ssize_t l = 0; l < P->n_plev; l++) {
+            int64_t id = P->pl_idx[l], pa = P->pl_parent[l], v = P->pl_var[l];
+            if (pa == 0) { /* 1 * p, 0 * p + 1 * dp: exactly p and dp */
+                Mp[id] = p[v];
+                dMp[id] = dp[v];
+                continue;
+            }
+            dMp[id] = cv_add(cv_mul(dMp[pa], p[v]), cv_mul(Mp[pa], dp[v]));
+            Mp[id] = cv_mul(Mp[pa], p[v]);
+        }
+        if (P->n_present < P->n_out) /* outputs without terms are zero */
+            for (Py_ssize_t o = 0; o < P->n_out; o++) cf[o] = dcf[o] = cv_zero();
+        for (Py_ssize_t g = 0; g < P->n_present; g++) {
+            Py_ssize_t a = P->t_starts[g], b = (g + 1 < P->n_present) ? P->t_starts[g + 1] : P->n_tc;
+            cv acc = cv_zero(), dacc = cv_zero();
+            for (Py_ssize_t t = a; t < b; t++) {
+                acc = cv_add(acc, cv_scale(Mp[P->t_mono[t]], P->t_coef[t]));
+                dacc = cv_add(dacc, cv_scale(dMp[P->t_mono[t]], P->t_coef[t]));
+            }
+            cf[P->t_present[g]] = acc;
+            dcf[P->t_present[g]] = dacc;
+        }
+        /* monomials of X, H, H_s, the Jacobian */
+        cv Xv[64];
+        for (Py_ssize_t v = 0; v < nx; v++)
+            for (int q = 0; q < LANES; q++) {
+                Xv[v].r[q] = valid[q] ? creal(xr[q][v]) : 0.0;
+                Xv[v].i[q] = valid[q] ? cimag(xr[q][v]) : 0.0;
+            }
+        Mx[0] = cv_one();
+        for (Py_ssize_t l = 0; l < P->n_xlev; l++) {
+            int64_t v = P->xl_var[l];
+            Mx[P->xl_idx[l]] = (P->xl_parent[l] == 0) ? Xv[v] : cv_mul(Mx[P->xl_parent[l]], Xv[v]);
+        }
+        for (Py_ssize_t e = 0; e < ne; e++) {
+            Py_ssize_t a = P->eq_starts[e], b = (e + 1 < ne) ? P->eq_starts[e + 1] : P->n_terms;
+            cv h = cv_zero(), hs = cv_zero();
+            for (Py_ssize_t t = a; t < b; t++) {
+                cv mx = Mx[P->term_mono[t]];
+                if (need_h) h = cv_add(h, cv_mul(cf[P->term_coef[t]], mx));
+                if (need_t) hs = cv_add(hs, cv_mul(dcf[P->term_coef[t]], mx));
+            }
+            H[e] = h;
+            Hs[e] = hs;
+        }
+        for (Py_ssize_t q = 0; q < ne * nx; q++) J[q] = cv_zero();
+        for (Py_ssize_t g = 0; g < P->n_dgroups; g++) {
+            Py_ssize_t a = P->d_starts[g], b = (g + 1 < P->n_dgroups) ? P->d_starts[g + 1] : P->n_d;
+            cv acc = cv_zero();
+            for (Py_ssize_t t = a; t < b; t++)
+                acc = cv_add(acc, cv_mul(cv_scale(cf[P->d_coef[t]], P->d_factor[t]), Mx[P->d_mono[t]]));
+            J[P->d_targets[g]] = acc;
+        }
+        /* A = J Q */
+        for (Py_ssize_t q = 0; q < ne * n; q++) A[q] = cv_zero();
+        for (Py_ssize_t q = 0; q < P->n_q; q++) {
+            int64_t rw = P->q_row[q], col = P->q_col[q];
+            cv qv = cv_zero();
+            for (int l = 0; l < LANES; l++) {
+                qv.r[l] = creal(P->q_val[q]);
+                qv.i[l] = cimag(P->q_val[q]);
+            }
+            for (Py_ssize_t e = 0; e < ne; e++) A[e * n + col] = cv_add(A[e * n + col], cv_mul(J[e * nx + rw], qv));
+        }
+        /* right-hand sides, Gaussian elimination (each lane its own pivots), dX = Q y */
+        cv dsv = cv_zero();
+        for (int l = 0; l < LANES; l++) {
+            dsv.r[l] = creal(DS[row[l]]);
+            dsv.i[l] = cimag(DS[row[l]]);
+        }
+        for (Py_ssize_t e = 0; e < ne; e++) {
+            if (newton) {
+                Bm[e * k] = cv_sub(cv_zero(), H[e]);
+                if (want_v) Bm[e * k + 1] = cv_mul(cv_sub(cv_zero(), Hs[e]), dsv);
+            } else {
+                Bm[e * k] = cv_mul(cv_sub(cv_zero(), Hs[e]), dsv);
+            }
+        }
+        int ok[LANES];
+        for (int l = 0; l < LANES; l++) ok[l] = valid[l];
+        lu_solve_lanes(A, Bm, n, k, ok);
+        cv dxv[64], vvv[64];
+        for (Py_ssize_t j = 0; j < nx && j < 64; j++) dxv[j] = vvv[j] = cv_zero();
+        for (Py_ssize_t q = 0; q < P->n_q; q++) {
+            int64_t rw = P->q_row[q], col = P->q_col[q];
+            cv qv = cv_zero();
+            for (int l = 0; l < LANES; l++) {
+                qv.r[l] = creal(P->q_val[q]);
+                qv.i[l] = cimag(P->q_val[q]);
+            }
+            if (newton) {
+                dxv[rw] = cv_add(dxv[rw], cv_mul(qv, Bm[col * k]));
+                if (want_v) vvv[rw] = cv_add(vvv[rw], cv_mul(qv, Bm[col * k + 1]));
+            } else {
+                vvv[rw] = cv_add(vvv[rw], cv_mul(qv, Bm[col * k]));
+            }
+        }
+        for (int l = 0; l < LANES && r0 + l < N; l++) {
+            Py_ssize_t r = r0 + l;
+            int good = ok[l];
+            for (Py_ssize_t q = 0; good && q < n * k; q++) good = isfinite(Bm[q].r[l]) && isfinite(Bm[q].i[l]);
+            OK[r] = (unsigned char)good;
+            cplx *dx = DX + r * nx, *vv = V + r * nx;
+            for (Py_ssize_t j = 0; j < nx; j++) {
+                dx[j] = good ? dxv[j].r[l] + I * dxv[j].i[l] : NAN;
+                vv[j] = good ? vvv[j].r[l] + I * vvv[j].i[l] : NAN;
+            }
+        }
+    }
+}
+
+/* solve(plan, X, s, ds, member, pnum, pden, out_dx, out_v, out_ok, newton, want_v)
+ *   X (N, nx) complex, s (N,) complex, ds (N,) complex, member (N,) int64,
+ *   pnum (B, p_deg + 1, n_p) complex, pden (B, d_deg + 1, p_groups) complex,
+ *   out_dx, out_v (N, nx) complex, out_ok (N,) uint8 (bool)
+ * newton = 1: dx = -A^-1 H (and, with want_v, v = -A^-1 H_s ds); newton = 0: v only. */
+static PyObject *solve(PyObject *self, PyObject *args) {
+    PyObject *cap, *oX, *os, *ods, *omem, *onum, *oden, *odx, *ov, *ook;
+    int newton, want_v;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOOii", &cap, &oX, &os, &ods, &omem, &onum, &oden, &odx, &ov, &ook, &newton,
+                          &want_v))
+        return NULL;
+    Plan *P = (Plan *)PyCapsule_GetPointer(cap, "synthesis.kernels.plan");
+    if (!P) return NULL;
+    Buf bX = {0}, bs = {0}, bds = {0}, bm = {0}, bn = {0}, bd = {0}, bdx = {0}, bv = {0}, bok = {0};
+    PyObject *ret = NULL;
+    if (get(oX, &bX, 16, 0, "X") || get(os, &bs, 16, 0, "s") || get(ods, &bds, 16, 0, "ds") ||
+        get(omem, &bm, 8, 0, "member") || get(onum, &bn, 16, 0, "numerators") || get(oden, &bd, 16, 0, "denominators") ||
+        get(odx, &bdx, 16, 1, "dx") || get(ov, &bv, 16, 1, "v") || get(ook, &bok, 1, 1, "ok"))
+        goto done;
+    Py_ssize_t N = bs.b.len / 16;
+    const Py_ssize_t nx = P->nx, n = P->n, ne = P->n_eq, np_ = P->n_p;
+    if (bX.b.len / 16 != N * nx || bm.b.len / 8 != N || bdx.b.len / 16 != N * nx || bv.b.len / 16 != N * nx ||
+        bok.b.len != N || bds.b.len / 16 != N) {
+        PyErr_SetString(PyExc_ValueError, "kernel: array sizes do not match the number of rows");
+        goto done;
+    }
+    if (ne != n || nx > 64 || P->p_groups > 8) {
+        PyErr_SetString(PyExc_ValueError, "kernel: the linearized system must be square, with at most 64 homogeneous "
+                                          "coordinates and 8 denominators");
+        goto done;
+    }
+    const cplx *X = (const cplx *)bX.b.buf, *S = (const cplx *)bs.b.buf, *DS = (const cplx *)bds.b.buf;
+    const int64_t *mem = (const int64_t *)bm.b.buf;
+    const cplx *PN = (const cplx *)bn.b.buf, *PD = (const cplx *)bd.b.buf;
+    cplx *DX = (cplx *)bdx.b.buf, *V = (cplx *)bv.b.buf;
+    unsigned char *OK = (unsigned char *)bok.b.buf;
+    const Py_ssize_t pstride = (P->p_deg + 1) * np_, dstride = (P->d_deg + 1) * P->p_groups;
+    const Py_ssize_t nB_num = bn.b.len / 16 / (pstride > 0 ? pstride : 1);
+    const Py_ssize_t nB_den = bd.b.len / 16 / (dstride > 0 ? dstride : 1);
+
+    /* LANES rows at a time: every operation of the evaluation is elementwise over the lanes (the
+     * same IEEE operations as one row alone; a short last group repeats its last row) */
+    size_t words = (size_t)(2 * np_ + 2 * P->p_groups + 2 * P->n_pmono + 2 * P->n_out + P->n_xmono + 2 * ne +
+                            ne * nx + ne * n + 2 * n);
+    cv *work = aligned_alloc(64, ((words * sizeof(cv) + 63) / 64) * 64);
+    if (!work) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    Py_BEGIN_ALLOW_THREADS;
+    solve_rows(P, N, X, S, DS, mem, PN, PD, DX, V, OK, nB_num, nB_den, newton, want_v, work);
+    Py_END_ALLOW_THREADS;
+    free(work);
+    Py_INCREF(Py_None);
+    ret = Py_None;
+done:
+    {
+        Buf *all[] = {&bX, &bs, &bds, &bm, &bn, &bd, &bdx, &bv, &bok};
+        for (size_t q = 0; q < sizeof(all) / sizeof(all[0]); q++)
+            if (all[q]->held) PyBuffer_Release(&all[q]->b);
+    }
+    return ret;
+}
+
+/* ---- double-double residuals (synthesis/homotopy/extended.py, operation for operation) ---- */
+typedef struct {
+    double rh, rl, ih, il;
+} cdd;
+
+static const double SPLIT = 134217729.0; /* 2^27 + 1 */
+
+static inline void two_sum(double a, double b, double *s, double *e) {
+    double ss = a + b, bb = ss - a;
+    *s = ss;
+    *e = (a - (ss - bb)) + (b - bb);
+}
+static inline void quick_two_sum(double a, double b, double *s, double *e) {
+    double ss = a + b;
+    *s = ss;
+    *e = b - (ss - a);
+}
+static inline void split(double a, double *hi, double *lo) {
+    double t = SPLIT * a;
+    double h = t - (t - a);
+    *hi = h;
+    *lo = a - h;
+}
+static inline void two_prod(double a, double b, double *p, double *e) {
+    double pp = a * b, ah, al, bh, bl;
+    split(a, &ah, &al);
+    split(b, &bh, &bl);
+    *p = pp;
+    *e = ((ah * bh - pp) + ah * bl + al * bh) + al * bl;
+}
+static inline void dd_add(double ah, double al, double bh, double bl, double *h, double *l) {
+    double s, e, t, f;
+    two_sum(ah, bh, &s, &e);
+    two_sum(al, bl, &t, &f);
+    quick_two_sum(s, e + t, &s, &e);
+    quick_two_sum(s, e + f, h, l);
+}
+static inline void dd_mul(double ah, double al, double bh, double bl, double *h, double *l) {
+    double p, e;
+    two_prod(ah, bh, &p, &e);
+    quick_two_sum(p, e + (ah * bl + al * bh), h, l);
+}
+static inline cdd cdd_add(cdd a, cdd b) {
+    cdd r;
+    dd_add(a.rh, a.rl, b.rh, b.rl, &r.rh, &r.rl);
+    dd_add(a.ih, a.il, b.ih, b.il, &r.ih, &r.il);
+    return r;
+}
+static inline cdd cdd_mul(cdd a, cdd b) {
+    double p1h, p1l, p2h, p2l, p3h, p3l, p4h, p4l;
+    cdd r;
+    dd_mul(a.rh, a.rl, b.rh, b.rl, &p1h, &p1l);
+    dd_mul(a.ih, a.il, b.ih, b.il, &p2h, &p2l);
+    dd_mul(a.rh, a.rl, b.ih, b.il, &p3h, &p3l);
+    dd_mul(a.ih, a.il, b.rh, b.rl, &p4h, &p4l);
+    dd_add(p1h, p1l, -p2h, -p2l, &r.rh, &r.rl);
+    dd_add(p3h, p3l, p4h, p4l, &r.ih, &r.il);
+    return r;
+}
+
+/* dd_residual(l_idx, l_parent, l_var, term_mono, eq_starts, n_mono, x (4: N x n), coef (4: R x K), rows (N,),
+ *             out (4: N x n_eq))
+ * F_e(x) = sum over the terms of equation e of coef[rows[i], t] * x^{e_t}, in complex double-double: the
+ * monomials along the monomial tree (one cdd_mul each), then the terms added in order to a zero sum, as
+ * extended._monomials_cdd and extended._padded_sums do. coef is in sorted-term order. */
+static PyObject *dd_residual(PyObject *self, PyObject *args) {
+    PyObject *ob[18];
+    Py_ssize_t n_mono;
+    if (!PyArg_ParseTuple(args, "OOOOOnOOOOOOOOOOOOO", &ob[0], &ob[1], &ob[2], &ob[3], &ob[4], &n_mono, &ob[5], &ob[6],
+                          &ob[7], &ob[8], &ob[9], &ob[10], &ob[11], &ob[12], &ob[13], &ob[14], &ob[15], &ob[16],
+                          &ob[17]))
+        return NULL;
+    Buf b[18];
+    memset(b, 0, sizeof(b));
+    PyObject *ret = NULL;
+    for (int q = 0; q < 18; q++)
+        if (get(ob[q], &b[q], 8, q >= 14, "an array")) goto out;
+    {
+        const int64_t *lidx = b[0].b.buf, *lpar = b[1].b.buf, *lvar = b[2].b.buf, *tmono = b[3].b.buf,
+                      *eqs = b[4].b.buf, *rows = b[13].b.buf;
+        const Py_ssize_t n_lev = b[0].b.len / 8, n_terms = b[3].b.len / 8, n_eq = b[4].b.len / 8;
+        const Py_ssize_t N = b[13].b.len / 8;
+        if (N == 0) goto ok;
+        const Py_ssize_t n = b[5].b.len / 8 / N;
+        const Py_ssize_t K = n_terms, R = b[9].b.len / 8 / (K > 0 ? K : 1);
+        const double *x[4] = {b[5].b.buf, b[6].b.buf, b[7].b.buf, b[8].b.buf};
+        const double *c[4] = {b[9].b.buf, b[10].b.buf, b[11].b.buf, b[12].b.buf};
+        double *o[4] = {b[14].b.buf, b[15].b.buf, b[16].b.buf, b[17].b.buf};
+        for (int q = 0; q < 4; q++)
+            if (b[14 + q].b.len / 8 != N * n_eq || b[5 + q].b.len / 8 != N * n || b[9 + q].b.len / 8 != R * K) {
+                PyErr_SetString(PyExc_ValueError, "dd_residual: array sizes do not match");
+                goto out;
+            }
+        cdd *M = malloc((size_t)(n_mono > 0 ? n_mono : 1) * sizeof(cdd));
+        if (!M) {
+            PyErr_NoMemory();
+            goto out;
+        }
+        int bad = 0;
+        Py_BEGIN_ALLOW_THREADS;
+        for (Py_ssize_t i = 0; i < N; i++) {
+            int64_t rr = rows[i];
+            if (rr < 0 || rr >= R) {
+                bad = 1;
+                break;
+            }
+            M[0] = (cdd){1.0, 0.0, 0.0, 0.0};
+            for (Py_ssize_t l = 0; l < n_lev; l++) {
+                int64_t v = lvar[l];
+                cdd xv = {x[0][i * n + v], x[1][i * n + v], x[2][i * n + v], x[3][i * n + v]};
+                M[lidx[l]] = cdd_mul(M[lpar[l]], xv);
+            }
+            for (Py_ssize_t e = 0; e < n_eq; e++) {
+                Py_ssize_t a = eqs[e], z = (e + 1 < n_eq) ? eqs[e + 1] : n_terms;
+                cdd acc = {0.0, 0.0, 0.0, 0.0};
+                for (Py_ssize_t t = a; t < z; t++) {
+                    cdd ct = {c[0][rr * K + t], c[1][rr * K + t], c[2][rr * K + t], c[3][rr * K + t]};
+                    acc = cdd_add(acc, cdd_mul(M[tmono[t]], ct));
+                }
+                o[0][i * n_eq + e] = acc.rh;
+                o[1][i * n_eq + e] = acc.rl;
+                o[2][i * n_eq + e] = acc.ih;
+                o[3][i * n_eq + e] = acc.il;
+            }
+        }
+        Py_END_ALLOW_THREADS;
+        free(M);
+        if (bad) {
+            PyErr_SetString(PyExc_IndexError, "dd_residual: a row index is out of range");
+            goto out;
+        }
+    }
+ok:
+    Py_INCREF(Py_None);
+    ret = Py_None;
+out:
+    for (int q = 0; q < 18; q++)
+        if (b[q].held) PyBuffer_Release(&b[q].b);
+    return ret;
+}
+
+/* jacobian(l_idx, l_parent, l_var, n_mono, n_terms, d_coef, d_factor, d_mono, d_starts, d_targets, x (N x n), coef (R x K),
+ *          rows (N,), out (N x n_eq n))
+ * dF/dx at points x with the coefficients coef[rows[i]] (original term order), as
+ * System.jacobian_terms computes it: the monomials along the tree, each differentiated term
+ * (coef x exponent) x monomial, summed in order per Jacobian entry; entries without terms are 0. */
+static PyObject *jacobian(PyObject *self, PyObject *args) {
+    PyObject *ob[12];
+    Py_ssize_t n_mono, K;
+    if (!PyArg_ParseTuple(args, "OOOnnOOOOOOOOO", &ob[0], &ob[1], &ob[2], &n_mono, &K, &ob[3], &ob[4], &ob[5],
+                          &ob[6], &ob[7], &ob[8], &ob[9], &ob[10], &ob[11]))
+        return NULL;
+    Buf b[12];
+    memset(b, 0, sizeof(b));
+    PyObject *ret = NULL;
+    const Py_ssize_t sz[12] = {8, 8, 8, 8, 8, 8, 8, 8, 16, 16, 8, 16};
+    for (int q = 0; q < 12; q++)
+        if (get(ob[q], &b[q], sz[q], q == 11, "an array")) goto out;
+    {
+        const int64_t *lidx = b[0].b.buf, *lpar = b[1].b.buf, *lvar = b[2].b.buf, *dco = b[3].b.buf,
+                      *dmo = b[5].b.buf, *dst = b[6].b.buf, *dtg = b[7].b.buf, *rows = b[10].b.buf;
+        const double *dfa = b[4].b.buf;
+        const cplx *x = b[8].b.buf, *coef = b[9].b.buf;
+        cplx *J = b[11].b.buf;
+        const Py_ssize_t n_lev = b[0].b.len / 8, n_d = b[3].b.len / 8, G = b[6].b.len / 8, N = b[10].b.len / 8;
+        if (N == 0) goto ok;
+        const Py_ssize_t n = b[8].b.len / 16 / N, nJ = b[11].b.len / 16 / N;
+        const Py_ssize_t R = b[9].b.len / 16 / (K > 0 ? K : 1);
+        int bad = (b[9].b.len / 16 != R * K);
+        for (Py_ssize_t i = 0; i < N && !bad; i++) bad = rows[i] < 0 || rows[i] >= R;
+        for (Py_ssize_t g = 0; g < G && !bad; g++) bad = dtg[g] < 0 || dtg[g] >= nJ;
+        for (Py_ssize_t t = 0; t < n_d && !bad; t++) bad = dco[t] < 0 || dco[t] >= K;
+        if (bad) {
+            PyErr_SetString(PyExc_ValueError, "jacobian: array sizes or indices do not match");
+            goto out;
+        }
+        cplx *M = malloc((size_t)(n_mono > 0 ? n_mono : 1) * sizeof(cplx));
+        if (!M) {
+            PyErr_NoMemory();
+            goto out;
+        }
+        Py_BEGIN_ALLOW_THREADS;
+        for (Py_ssize_t i = 0; i < N; i++) {
+            const cplx *xi = x + i * n, *ci = coef + rows[i] * K;
+            cplx *Ji = J + i * nJ;
+            M[0] = 1.0;
+            for (Py_ssize_t l = 0; l < n_lev; l++) M[lidx[l]] = M[lpar[l]] * xi[lvar[l]];
+            for (Py_ssize_t q = 0; q < nJ; q++) Ji[q] = 0.0;
+            for (Py_ssize_t g = 0; g < G; g++) {
+                Py_ssize_t a = dst[g], z = (g + 1 < G) ? dst[g + 1] : n_d;
+                cplx acc = (ci[dco[a]] * dfa[a]) * M[dmo[a]];
+                for (Py_ssize_t t = a + 1; t < z; t++) acc += (ci[dco[t]] * dfa[t]) * M[dmo[t]];
+                Ji[dtg[g]] = acc;
+            }
+        }
+        Py_END_ALLOW_THREADS;
+        free(M);
+    }
+ok:
+    Py_INCREF(Py_None);
+    ret = Py_None;
+out:
+    for (int q = 0; q < 12; q++)
+        if (b[q].held) PyBuffer_Release(&b[q].b);
+    return ret;
+}
+
+static PyMethodDef methods[] = {
+    {"jacobian", jacobian, METH_VARARGS, "dF/dx of a system at points with per-row coefficients (see the source)."},
+    {"dd_residual", dd_residual, METH_VARARGS, "Residuals of a system in complex double-double (see the source)."},
+    {"make_plan", make_plan, METH_VARARGS, "Copy the index arrays of a batched parameter homotopy into a plan."},
+    {"solve", solve, METH_VARARGS, "Evaluate and solve the linearized homotopy at every row (see the module source)."},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_kernels",
+                                    "Compiled inner loop of the batched parameter homotopy.", -1, methods};
+
+PyMODINIT_FUNC PyInit__kernels(void) { return PyModule_Create(&module); }
