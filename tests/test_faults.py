@@ -544,7 +544,9 @@ def test_a_dask_worker_killed_mid_sweep_leaves_the_table_identical(sweep_file, r
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         with distributed.Client(cluster) as client:
             result: dict = {}
-            run = threading.Thread(target=lambda: result.update(table=sweep(spec, executor=client, progress=False)))
+            # chunks of 2 samples (16 tasks): the sweep is still under way when a worker dies
+            run = threading.Thread(target=lambda: result.update(table=sweep(spec, executor=client, progress=False,
+                                                                            chunk_size=2)))
             run.start()
             busy: dict = {}
 
@@ -556,7 +558,7 @@ def test_a_dask_worker_killed_mid_sweep_leaves_the_table_identical(sweep_file, r
                     pytest.fail("the sweep finished before a worker could be killed")
                 busy.clear()
                 busy.update({w: k for w, k in client.processing().items() if k})
-                return bool(busy) and client.run_on_scheduler(finished) >= 4
+                return bool(busy) and client.run_on_scheduler(finished) >= 2
 
             wait_for(mid_sweep, None, "the sweep to be under way")
             victim = max(busy, key=lambda w: len(busy[w]))
