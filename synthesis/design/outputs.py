@@ -110,6 +110,7 @@ class DesignResult:
 
         return {**r.as_dict(),
                 "warm_start": cd.warm_start,
+            "warm_start_per_mechanism": [{"mechanism": k + 1, "tau": tau} for k, tau in cd.warm_per_mechanism],
                 "pareto": [{"epsilon": q.epsilon, "requirement_margin": q.requirement_margin, "gear_margin": q.gear_margin,
                             "binding_requirement": q.binding_requirement} for q in cd.pareto],
                 "sequential": {"mechanism": seq_m.index + 1, "plane_n_mm": seq_m.plane_n,

@@ -218,9 +218,11 @@ def summary_lines(result, out_dir=None) -> list[str]:
     cd = getattr(r, "codesign", None)
     if cd is not None:
         c = cd.result
+        per = dict(getattr(cd, "warm_per_mechanism", ()))
+        per.update(dict(c.per_mechanism))
         lines.append(f"co-design: {'every requirement and gear check met' if c.feasible else 'NO design meets everything'}"
-                     f", smallest margin {c.tau:+.4f} (" + ", ".join(f"mechanism {k + 1}: {tau:+.4f}"
-                                                                    for k, tau in c.per_mechanism) + ")")
+                     f", smallest margin {c.tau:+.4f} (best per mechanism: " + ", ".join(
+                         f"{k + 1}: {tau:+.4f}" for k, tau in sorted(per.items())) + ")")
     dyn = getattr(r, "dynamics", None)
     if dyn is not None and dyn.speeds:
         top = max(dyn.speeds, key=lambda x: x.speed_rpm)

@@ -140,6 +140,7 @@ class CodesignStage:
     warm_start: str | None
     sequential: GearStage | None
     sequential_motion: MotionStage
+    warm_per_mechanism: tuple = ()  # (index, tau) of every mechanism in the fresh run the warm start came from
 
 
 # -----------------------------------------------------------------------------
@@ -295,10 +296,16 @@ def codesign_stage(spec: DesignSpec, res, own: MotionStage, progress: Progress |
     opts = spec.codesign_options()
     warm = None
     warm_src = None
+    warm_per = ()
     if c["warm_start"]:
         path = Path(c["warm_start"])
         path = path if path.is_absolute() else (spec.base_dir or Path.cwd()) / path
         warm, warm_src = _read_warm_start(path, len(res.mechanisms)), str(path)
+        try:
+            warm_per = tuple((int(x["mechanism"]) - 1, float(x["tau"]))
+                             for x in json.loads(path.read_text(encoding="utf-8")).get("per_mechanism", []))
+        except (ValueError, KeyError, TypeError):
+            warm_per = ()
     if warm is not None:
         indices = [warm.mechanism]
     elif c["mechanisms"] == "all":
@@ -343,7 +350,8 @@ def codesign_stage(spec: DesignSpec, res, own: MotionStage, progress: Progress |
         pareto = tuple(pareto_front(prob, prob.vector(result.point), eps, maxiter=max(20, opts.maxiter // 3)))
     seq, _ = gear_stage(spec, res.mechanisms[own.index], own.curve, base, cut=False,
                         source="the paper's sequential method: the requirement-tuned curve, the [gears] split")
-    return CodesignStage(result=result, pareto=pareto, warm_start=warm_src, sequential=seq, sequential_motion=own)
+    return CodesignStage(result=result, pareto=pareto, warm_start=warm_src, sequential=seq, sequential_motion=own,
+                         warm_per_mechanism=warm_per)
 
 
 def _read_warm_start(path: Path, n_mechanisms: int):

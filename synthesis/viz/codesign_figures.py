@@ -144,7 +144,9 @@ def codesign_figures(cd, table, stage) -> dict:
     r = cd.result
     figs = {}
     if cd.pareto:
-        others = tuple((f"mechanism {k + 1}", tau) for k, tau in r.per_mechanism if k != r.point.mechanism)
+        seen = dict(getattr(cd, "warm_per_mechanism", ()))
+        seen.update(dict(r.per_mechanism))
+        others = tuple((f"mechanism {k + 1}", tau) for k, tau in sorted(seen.items()) if k != r.point.mechanism)
         figs["codesign_pareto"] = plot_pareto_front(cd.pareto, (r.evaluation.requirement_min, r.evaluation.gear_min),
                                                     feasible=r.feasible, binding=", ".join(r.binding[:6]),
                                                     others=others)

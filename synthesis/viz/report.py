@@ -270,6 +270,12 @@ def _codesign_section(doc: dict, co: dict) -> str:
     if pm:
         out.append("<p>Best smallest margin per mechanism: " + "; ".join(
             f"mechanism {x['mechanism']}: {_num(x['tau'])}" for x in pm) + f". Chosen: mechanism {pt['mechanism']}.</p>")
+    wp = co.get("warm_start_per_mechanism", [])
+    if wp:
+        out.append("<p>The fresh run the warm start comes from (every mechanism, every start): " + "; ".join(
+            f"mechanism {x['mechanism']}: {_num(x['tau'])}" for x in wp)
+            + (". <b>No design of the other mechanism(s) meets everything.</b>" if any(x["tau"] < 0 for x in wp)
+               else ".") + "</p>")
     out.append(_table(["variable", "value"], [
         ["mechanism", str(pt["mechanism"])], ["plane N (mm from B)", _num(pt["plane_n_mm"])],
         ["bevel apex offset along W (mm)", _num(pt["apex_offset_mm"])],
