@@ -558,12 +558,15 @@ def _solve_subsets(triples: Sequence[Sequence[Pose]], *, seed: int = 0, method: 
     :class:`~synthesis.spatial2r.synthesize.SynthesisResult` for each, or the
     :class:`~synthesis.errors.SynthesisError` that refused it (degenerate subsets).
 
-    Every exact solve of the approximate synthesis goes through here, one call of
-    :func:`~synthesis.spatial2r.synthesize` each (a batched solver can replace the loop).
+    Every exact solve of the approximate synthesis goes through here: the fast parameter homotopy solves all
+    the subsets in one batch (:func:`~synthesis.spatial2r.synthesize_batch`, the same content as one
+    :func:`~synthesis.spatial2r.synthesize` call each); ``method="multihomogeneous"`` solves them one by one.
     """
-    from .synthesize import synthesize
+    from .synthesize import synthesize, synthesize_batch
 
     kw = {} if options is None else {"options": options}
+    if method == "parameter":
+        return synthesize_batch([list(t) for t in triples], seed=seed, certify=False, errors="return", **kw)
     out = []
     for triple in triples:
         try:

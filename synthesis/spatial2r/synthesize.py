@@ -285,7 +285,12 @@ def synthesize(
     t0 = time.perf_counter()
     if method not in ("parameter", "multihomogeneous"):
         raise InputError(f"method = {method!r} is not known; use 'parameter' (default) or 'multihomogeneous'")
-    inst = _prepare(poses, length_scale)
+    ps = as_poses(poses)
+    if len(ps) > 3:  # more than three poses: the best fit, synthesis.spatial2r.approximate (issue 15)
+        from .approximate import synthesize_approximate
+
+        return synthesize_approximate(ps, seed=seed, method=method, length_scale=length_scale, options=options)
+    inst = _prepare(ps, length_scale)
     if system is None:
         system = two_r_system()
     first = _parameter_solve(system, inst.params, seed, options) if method == "parameter" else None
@@ -378,14 +383,12 @@ class _Instance:
 
 def _prepare(poses, length_scale) -> _Instance:
     ps = as_poses(poses)
-    if len(ps) > 3:  # more than three poses: the best fit, synthesis.spatial2r.approximate (issue 15)
-        from .approximate import synthesize_approximate
-
-        return synthesize_approximate(ps, seed=seed, method=method, length_scale=length_scale, options=options)
     if len(ps) != 3:
         raise PoseError(
             f"a spatial 2R synthesis takes at least 3 key poses, got {len(ps)}; give three (the exact solve, e.g. "
-            "points 1, 4 and 8) or more (the best fit)"
+            "points 1, 4 and 8) or more (the best fit, synthesize)" if len(ps) < 3 else
+            f"synthesize_batch solves pose triples, got {len(ps)} poses in one item; fit more than three with "
+            "synthesize"
         )
     check_pose_set(ps)
     params, origin, L = solver_parameters(ps, length_scale)
