@@ -205,6 +205,11 @@ def test_cli_design_runs_a_file_and_prints_where_the_report_is(tmp_path, capsys)
     assert (out / "report.html").is_file() and (out / "scene.html").is_file()
     doc = json.loads((out / "result.json").read_text())
     assert doc["gears"] == [] and doc["tuning"] is None and doc["reproduction"] == []
+    # a waiver never makes a failing requirement pass: it has its own field
+    failing = [r["name"] for r in doc["requirements"] if not r["pass"]]
+    assert failing and all(r["waived"] for r in doc["requirements"] if not r["pass"])
+    assert doc["requirements_passed"] is False and doc["requirements_passed_with_waivers"] is True
+    assert doc["requirements_waived"] == failing
 
 
 def test_progress_goes_to_stderr_step_by_step(tmp_path):
