@@ -140,6 +140,29 @@ def _scale(Y, lo, hi):
     return _down(np.minimum(a, b)), _up(np.maximum(a, b))
 
 
+def _float_times_interval_matrix(Y, lo, hi):
+    """An enclosure of the products Y [lo, hi] of float matrices Y (m, n, k) and interval
+    matrices (m, k, l), in midpoint-radius form (Rump, BIT 39, 1999, "Fast and parallel
+    interval arithmetic", sec. 2): [lo, hi] ⊆ c ± r with c = fl((lo + hi) / 2) and r
+    rounded up; the exact product lies in Y c ± |Y| r, and the floating-point product
+    fl(Y c) differs from Y c by at most γ_k |Y| |c| whatever the order of summation or
+    the use of fused multiply-adds (Higham, Lemma 3.1 and sec. 3.5). So, with
+    P1 = fl(|Y| |c|) and P2 = fl(|Y| r) (sums of non-negative terms, each at least
+    (1 - γ_k) times the exact one), the radius γ_k P1 + P2 divided by (1 - γ_k) and
+    rounded up covers both. The matrix products run in BLAS (``matmul``); the
+    enclosure is at most 1.5 times wider than the endpoint form (Rump, Prop. 2.2)."""
+    c = 0.5 * (lo + hi)
+    r = _up(np.maximum(_up(hi - c), _up(c - lo)))
+    k = Y.shape[-1]
+    g = float(_gamma(k + 2))
+    aY = np.abs(Y)
+    C = Y @ c
+    P1 = aY @ np.abs(c)
+    P2 = aY @ r
+    rad = _up(_up(g * P1 + P2) * (1.0 + 2.0 * g + 8.0 * _U))
+    return _down(C - rad), _up(C + rad)
+
+
 def _polynomial_map_intervals(pm, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Enclosures of the outputs of a PolynomialMap with real coefficients at the real
     point p (n_p,), or at each row of p (M, n_p), vectorised: monomials of p by interval
@@ -323,10 +346,7 @@ def krawczyk_batch(
         r = _up(rho * (1.0 + np.abs(xl)))
         Xlo, Xhi = _down(xl - r), _up(xl + r)
         Jlo, Jhi = ev.J(Xlo, Xhi, None if rows is None else rows[live])
-        # Y J(X): (m, n, n, n) products, summed over the middle index
-        Yl = Y[live]
-        plo, phi = _scale(Yl[:, :, :, None], Jlo[:, None, :, :], Jhi[:, None, :, :])
-        YJlo, YJhi = _sum_last(np.swapaxes(plo, 2, 3), np.swapaxes(phi, 2, 3))
+        YJlo, YJhi = _float_times_interval_matrix(Y[live], Jlo, Jhi)
         # I - Y J(X)
         Mlo, Mhi = _down(I - YJhi), _up(I - YJlo)
         # (X - x~)

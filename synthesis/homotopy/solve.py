@@ -432,33 +432,35 @@ def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions, index
     fates = np.array([FAILED] * Npaths, dtype=object)
     msgs = [""] * Npaths
     affine = np.full((Npaths, n), np.nan + 0j)
-    for i in range(Npaths):
-        if not ok[i]:
-            msgs[i] = eg["failed_reason"][i] or "tracking failed before the endgame"
-            continue
-        Xi = Xe[i]
-        if not np.all(np.isfinite(Xi)):
-            msgs[i] = eg["failed_reason"][i] or "non-finite endpoint"
-            continue
-        inf_groups = []
+    finite_end = np.all(np.isfinite(Xe), axis=1)
+    for i in np.nonzero(~(ok & finite_end))[0]:
+        msgs[i] = (eg["failed_reason"][i] or "tracking failed before the endgame") if not ok[i] else (
+            eg["failed_reason"][i] or "non-finite endpoint")
+    live = ok & finite_end
+    # a group is at infinity where its homogenising coordinate is tiny beside the group's largest entry
+    inf_g = np.zeros((Npaths, len(gidx)), dtype=bool)
+    for g, cols in enumerate(gidx):
+        h = np.abs(Xe[:, hidx[g]])
+        with np.errstate(invalid="ignore"):
+            scale = np.maximum(np.max(np.abs(Xe[:, cols]), axis=1), h)
+            inf_g[:, g] = live & (h <= o.infinity_tol * scale)
+    for i in np.nonzero(inf_g.any(axis=1))[0]:
+        fates[i] = AT_INFINITY
+        names = ", ".join("{" + ", ".join(system.variable_names[k] for k in gidx[g]) + "}"
+                          for g in np.nonzero(inf_g[i])[0])
+        msgs[i] = f"at infinity (its homogenising coordinate vanishes) in group {names}"
+    live &= ~inf_g.any(axis=1)
+    for i in np.nonzero(live & eg["infinite"])[0]:
+        fates[i] = AT_INFINITY
+        msgs[i] = "at infinity (a homogenising coordinate decays as a positive power of s)"
+    live &= ~np.asarray(eg["infinite"], dtype=bool)
+    rows = np.nonzero(live)[0]
+    with np.errstate(invalid="ignore", divide="ignore"):
         for g, cols in enumerate(gidx):
-            scale = max(np.max(np.abs(Xi[cols])), abs(Xi[hidx[g]]))
-            if abs(Xi[hidx[g]]) <= o.infinity_tol * scale:
-                inf_groups.append(g)
-        if inf_groups:
-            fates[i] = AT_INFINITY
-            names = ", ".join("{" + ", ".join(system.variable_names[k] for k in gidx[g]) + "}" for g in inf_groups)
-            msgs[i] = f"at infinity (its homogenising coordinate vanishes) in group {names}"
-            continue
-        if eg["infinite"][i]:
-            fates[i] = AT_INFINITY
-            msgs[i] = "at infinity (a homogenising coordinate decays as a positive power of s)"
-            continue
-        for g, cols in enumerate(gidx):
-            affine[i, cols] = Xi[cols] / Xi[hidx[g]]
-        fates[i] = "finite"
-        if eg["failed"][i]:
-            msgs[i] = eg["failed_reason"][i] or "endgame failed"
+            affine[np.ix_(rows, cols)] = Xe[np.ix_(rows, cols)] / Xe[rows, hidx[g]][:, None]
+    fates[rows] = "finite"
+    for i in rows[np.asarray(eg["failed"])[rows]]:
+        msgs[i] = eg["failed_reason"][i] or "endgame failed"
     fin = np.nonzero(fates == "finite")[0]
     residual = np.full(Npaths, np.nan)
     cond = np.full(Npaths, np.nan)
@@ -475,7 +477,13 @@ def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions, index
             pr = pf[rest] if per_path else pf
             xg[rest], resg[rest], cng[rest] = refine(system, affine[fin[rest]], pr, o.refine_iterations)
             beg[rest] = backward_error(system, xg[rest], pr)
-        for j, i in enumerate(fin):
+        plain = nt.converged & ~(nt.moved > o.moved_tol) & ~np.asarray(eg["failed"])[fin] & (np.asarray(eg["cycle"])[fin] <= 1)
+        pj = np.nonzero(plain)[0]
+        fates[fin[pj]] = REGULAR
+        affine[fin[pj]], residual[fin[pj]] = nt.x[pj], nt.residual[pj]
+        cond[fin[pj]], backward[fin[pj]] = nt.condition[pj], nt.backward_error[pj]
+        for j in np.nonzero(~plain)[0]:
+            i = fin[j]
             note = msgs[i] + "; " if msgs[i] else ""
             if nt.converged[j]:
                 fates[i] = REGULAR
@@ -532,16 +540,18 @@ def _merge(paths: Sequence[PathResult], tol: float) -> tuple[Solution, ...]:
     fin = [p for p in paths if p.is_finite]
     used = [False] * len(fin)
     out = []
+    if fin:  # every pairwise distance at once: D[a, b] = max |x_b - x_a|
+        X = np.array([p.solution for p in fin])
+        D = np.max(np.abs(X[None, :, :] - X[:, None, :]), axis=2)
+        near = D <= tol * (1.0 + np.max(np.abs(X), axis=1))[:, None]
     for a in range(len(fin)):
         if used[a]:
             continue
-        pa = fin[a]
         members = [a]
         used[a] = True
-        scale = 1.0 + np.max(np.abs(pa.solution))
-        for b in range(a + 1, len(fin)):
-            if not used[b] and np.max(np.abs(fin[b].solution - pa.solution)) <= tol * scale:
-                members.append(b)
+        for b in np.nonzero(near[a, a + 1:])[0] + a + 1:
+            if not used[b]:
+                members.append(int(b))
                 used[b] = True
         ms = [fin[k] for k in members]
         best = min(ms, key=lambda q: q.residual)

@@ -336,9 +336,10 @@ def synthesize_batch(
     out: list = [None] * len(items)
     good: list[int] = []
     insts: list[_Instance] = []
+    checked = _validated_triples(items)
     for k, item in enumerate(items):
         try:
-            insts.append(_prepare(item, length_scale))
+            insts.append(_prepare(item, length_scale) if checked[k] is None else _instance(checked[k], length_scale))
             good.append(k)
         except SynthesisError as exc:
             if errors == "raise":
@@ -379,6 +380,67 @@ class _Instance:
     params: np.ndarray
     origin: np.ndarray
     L: float
+
+
+def _validated_triples(items) -> list:
+    """For each item of :func:`synthesize_batch`, its three validated :class:`Pose`
+    objects when it is a plain (3, 4, 4) array of numbers that passes every check of
+    :meth:`Pose.from_matrix` and :func:`check_pose_set` (done for all items at once, with
+    margins: an item near a limit is left to :func:`_prepare`), else None. The poses
+    are those :meth:`Pose.from_matrix` makes: the same SVD projection (numpy's stacked
+    ``svd`` and ``matmul`` run the LAPACK / BLAS routine on each matrix, as for one)."""
+    from ..poses import BOTTOM_ROW_TOL, MAX_POSITION_MM, MAX_ROTATION_DEVIATION
+    from .degenerate import SAME_ROTATION_RAD
+
+    out: list = [None] * len(items)
+    idx, arrs = [], []
+    for k, item in enumerate(items):
+        if isinstance(item, np.ndarray) and item.shape == (3, 4, 4) and item.dtype.kind in "fiu":
+            idx.append(k)
+            arrs.append(item)
+        elif isinstance(item, (list, tuple)) and len(item) == 3 and all(
+                isinstance(T, np.ndarray) and T.shape == (4, 4) and T.dtype.kind in "fiu" for T in item):
+            idx.append(k)
+            arrs.append(np.array(item))
+    if not idx:
+        return out
+    A = np.array(arrs, dtype=float)  # (M, 3, 4, 4)
+    with np.errstate(all="ignore"):
+        R, p = A[:, :, :3, :3], A[:, :, :3, 3]
+        fine = np.all(np.isfinite(A), axis=(1, 2, 3))
+        fine &= np.all(np.abs(A[:, :, 3, :] - [0.0, 0.0, 0.0, 1.0]) <= 0.5 * BOTTOM_ROW_TOL, axis=(1, 2))
+        fine &= np.all(np.abs(R) <= 1.0 + 0.5 * MAX_ROTATION_DEVIATION, axis=(1, 2, 3))
+        fine &= np.all(np.abs(p) <= 0.5 * MAX_POSITION_MM, axis=(1, 2))
+        fine &= np.all(np.linalg.det(np.where(fine[:, None, None, None], R, np.eye(3))) > 0.0, axis=1)
+        Rf = np.where(fine[:, None, None, None], R, np.eye(3))
+        U, _, Vt = np.linalg.svd(Rf)
+        Rn = U @ Vt
+        fine &= np.all(np.linalg.det(Rn) > 0.0, axis=1)
+        dev = np.max(np.abs(Rn - Rf), axis=(2, 3))
+        fine &= np.all(dev <= 0.5 * MAX_ROTATION_DEVIATION, axis=1)
+        # check_pose_set: every pair of the three must differ in orientation (well above its tolerance)
+        for i, j in ((0, 1), (0, 2), (1, 2)):
+            Q = Rn[:, i] @ np.swapaxes(Rn[:, j], 1, 2)
+            sn = 0.5 * np.sqrt((Q[:, 2, 1] - Q[:, 1, 2]) ** 2 + (Q[:, 0, 2] - Q[:, 2, 0]) ** 2 + (Q[:, 1, 0] - Q[:, 0, 1]) ** 2)
+            cs = 0.5 * (np.trace(Q, axis1=1, axis2=2) - 1.0)
+            fine &= np.arctan2(sn, cs) > 4.0 * SAME_ROTATION_RAD
+    for m, k in enumerate(idx):
+        if not fine[m]:
+            continue
+        ps = []
+        for j in range(3):
+            M = np.eye(4)
+            M[:3, :3] = Rn[m, j]
+            M[:3, 3] = p[m, j]
+            ps.append(Pose(matrix=M, name=f"T{j + 1}", deviation=float(dev[m, j])))
+        out[k] = tuple(ps)
+    return out
+
+
+def _instance(ps: tuple, length_scale) -> _Instance:
+    """The :class:`_Instance` of three poses validated by :func:`_validated_triples`."""
+    params, origin, L = solver_parameters(ps, length_scale)
+    return _Instance(ps, params, origin, L)
 
 
 def _prepare(poses, length_scale) -> _Instance:
