@@ -33,6 +33,33 @@ def patch_tangent_basis(P: np.ndarray, n: int) -> np.ndarray:
     return Q
 
 
+def sparse_tangent_basis(P: np.ndarray, n: int) -> np.ndarray:
+    """A basis Q (K, n) of the null space of the patch rows P (m, K) with two non-zeros
+    per column: for the group of row p, its largest entry p_k (the pivot) and, for each
+    other coordinate i of the group, the unit column (e_i - (p_i / p_k) e_k) / norm.
+    Each column is orthogonal to p's conjugate by construction (p . q = 0), and since
+    |p_i / p_k| <= 1 every column is well scaled (its entries at most 1 in modulus, the
+    basis's condition number at most sqrt(2 (k + 1)) for a group of k + 1 coordinates).
+    Updates dX = Q y keep P X fixed as :func:`patch_tangent_basis`'s do, with a third of
+    the non-zeros for the 2R system's groups (24 against 66), which is what the batched
+    parameter homotopy's Jacobian product H_X Q costs."""
+    K = P.shape[1]
+    Q = np.zeros((K, n), dtype=complex)
+    col = 0
+    for g in range(P.shape[0]):
+        cols = np.nonzero(P[g])[0]
+        k = cols[int(np.argmax(np.abs(P[g, cols])))]
+        for i in cols:
+            if i == k:
+                continue
+            v = -P[g, i] / P[g, k]
+            nrm = np.sqrt(1.0 + abs(v) ** 2)
+            Q[i, col] = 1.0 / nrm
+            Q[k, col] = v / nrm
+            col += 1
+    return Q
+
+
 @dataclass(frozen=True)
 class StraightLineHomotopy:
     """H(X, s) = s γ G(X) + (1 - s) F(X) on the random patches of the start system.
@@ -115,4 +142,4 @@ class StraightLineHomotopy:
         return np.max(np.abs(self.target.bind(self.parameters).evaluate(X)), axis=1)
 
 
-__all__ = ["StraightLineHomotopy", "patch_tangent_basis"]
+__all__ = ["StraightLineHomotopy", "patch_tangent_basis", "sparse_tangent_basis"]

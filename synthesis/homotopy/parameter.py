@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import SolverError
 from . import kernels
-from .homotopy import patch_tangent_basis
+from .homotopy import patch_tangent_basis, sparse_tangent_basis
 from .result import REGULAR, Result
 from .solve import SolveOptions, _resolve_groups, run_paths
 from .system import System, runs
@@ -256,7 +256,7 @@ class BatchParameterHomotopy:
         if self.shared is None:
             from .system import PolynomialMap
 
-            Q = patch_tangent_basis(self.patches, self.system.n_equations)
+            Q = sparse_tangent_basis(self.patches, self.system.n_equations)
             pm = getattr(self.system._coeff_fn, "__self__", None)
             plan = kernels.make_plan(self.system, pm, Q, self.path) if isinstance(pm, PolynomialMap) else None
             object.__setattr__(self, "shared", {"Q": Q, "QT": np.ascontiguousarray(Q.T), "plan": plan})

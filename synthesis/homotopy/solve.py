@@ -71,6 +71,11 @@ class SolveOptions:
     # only costs time) and those whose endpoint is not a solution
     retry: bool = True
     retry_above_s: float = 1e-4
+    # the straight run of a parameter homotopy (no endgame; `_track_straight`) corrects its
+    # interior points to this relative accuracy, its last point to tracker.tol: one Newton
+    # iteration fewer on most steps. On 20,000 random 2R triples: the same mechanisms, 8
+    # triples with a failed or jumping path instead of 30, 8 % less time (issue 14).
+    straight_mid_tol: float | None = 1e-4
 
 
 def _resolve_groups(system: System, groups) -> list[list[int]]:
@@ -225,6 +230,7 @@ def run_paths(system: System, p, hom, S: np.ndarray, gidx, o: SolveOptions, endg
     ``symmetries`` (maps of a solution to a solution) declare that the start points are
     representatives of distinct orbits: two paths that end on one solution or on
     symmetric copies of one jumped (at least one of them), and both are tracked again.
+    A map with a true attribute ``rowwise`` is applied to all solutions (k, n) at once.
 
     Returns (paths, solutions, collisions): collisions are the groups of path indices
     whose regular ends are one solution or symmetric copies of one after the retry.
@@ -234,7 +240,7 @@ def run_paths(system: System, p, hom, S: np.ndarray, gidx, o: SolveOptions, endg
     hidx = [system.n_variables + g for g in range(len(gidx))]
     groups_h = list(zip(gidx, hidx))
     if not endgame:
-        eg = _track_straight(hom, S, o.tracker)
+        eg = _track_straight(hom, S, _straight(o))
     elif o.endgame.method == "power_series":
         eg = track_to_end(hom, S, o.tracker, o.endgame, groups_h)
     elif o.endgame.method == "cauchy":
@@ -292,7 +298,7 @@ def run_paths_batch(system: System, p: np.ndarray, hom, S: np.ndarray, gidx, o: 
     local = np.arange(Npaths) - np.repeat(bounds[:-1], sizes)
     hidx = [system.n_variables + g for g in range(len(gidx))]
     groups_h = list(zip(gidx, hidx))
-    eg = _track_straight(hom, S, o.tracker)
+    eg = _track_straight(hom, S, _straight(o))
     eg["retried"] = np.zeros(Npaths, dtype=bool)
     paths = list(_classify(system, p, S, eg, gidx, hidx, o, local))
 
@@ -338,7 +344,7 @@ def _collisions(sols: Sequence[Solution], symmetries: Sequence, tol: float) -> t
         X = np.array([s.x for s in reg])
         scale = 1.0 + np.max(np.abs(X), axis=1)
         for f in symmetries:
-            Y = np.array([f(x) for x in X])
+            Y = f(X) if getattr(f, "rowwise", False) else np.array([f(x) for x in X])
             d = np.max(np.abs(Y[:, None, :] - X[None, :, :]), axis=2)
             for a, b in zip(*np.nonzero(d <= tol * scale[:, None])):
                 if a != b:
@@ -362,6 +368,14 @@ def _tighter(t: TrackerOptions) -> TrackerOptions:
         max_steps=t.max_steps * 2,
         min_step=min(t.min_step, 1e-12),
     )
+
+
+def _straight(o: SolveOptions) -> TrackerOptions:
+    """The tracker of the straight run: ``o.tracker`` with ``o.straight_mid_tol`` for the
+    interior steps (unless the tracker sets its own ``mid_tol``)."""
+    if o.tracker.mid_tol is None and o.straight_mid_tol is not None:
+        return replace(o.tracker, mid_tol=o.straight_mid_tol)
+    return o.tracker
 
 
 def _track_straight(hom, S, tracker: TrackerOptions) -> dict:

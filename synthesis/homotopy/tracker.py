@@ -55,6 +55,10 @@ class TrackerOptions:
     max_step: float = 0.5
     min_step: float = 1e-12
     max_steps: int = 2000
+    #: Newton's tolerance at the steps that do not land on the end of the run (None: ``tol``).
+    #: Those points only start the next step, whose corrector pulls back onto the path
+    #: anyway; the step that lands on the end meets ``tol``.
+    mid_tol: float | None = None
 
 
 class LogRadial:
@@ -197,7 +201,7 @@ def newton(hom, X, s, tol, max_iter, ds=None, kappa=None):
                 good = ok & (prev[live] > 0) & np.isfinite(prev[live])
                 kappa[live[good]] = dn[good] / prev[live][good] ** 2
         prev[live] = dn
-        done = ok & (left < tol) & contracting
+        done = ok & (left < (tol if np.ndim(tol) == 0 else tol[live])) & contracting
         if want_v:
             v[live[done]] = vk[done]
         conv[live[done]] = True
@@ -224,7 +228,8 @@ def advance(hom, pm, X, tau, v, step, tau_target, r, o: TrackerOptions, kappa=No
     k4, o4 = velocity(hom, X + hh * k3, tn, r, pm)
     okp = o2 & o3 & o4
     Xp = np.where(okp[:, None], X + hh / 6.0 * (v + 2.0 * k2 + 2.0 * k3 + k4), X)
-    Xc, conv, iters, first, vn = newton(hom, Xp, pm.s(tn, r), o.tol, o.max_newton, pm.ds(tn, r), kappa)
+    tol = o.tol if o.mid_tol is None else np.where(last, o.tol, o.mid_tol)
+    Xc, conv, iters, first, vn = newton(hom, Xp, pm.s(tn, r), tol, o.max_newton, pm.ds(tn, r), kappa)
     accept = okp & conv & (first <= o.max_first_correction) & np.all(np.isfinite(Xc), axis=1)
     err = np.where(np.isfinite(first), first, 1e300)
     factor = np.clip(0.9 * (o.target_error / np.maximum(err, 1e-300)) ** 0.2, 0.25, 4.0)

@@ -588,8 +588,22 @@ def _synthesized(f: dict, inst: _Instance, cert) -> SynthesizedMechanism:
     )
 
 
+class _SignFlip:
+    """The symmetry x -> (sF F, B, sW W1, P1) of eqs. (4)-(9) (:func:`sign_copy`); it maps
+    one solution (12,) or rows of solutions (k, 12) (``rowwise``: the solver may apply it
+    to all its solutions at once)."""
+
+    rowwise = True
+
+    def __init__(self, sF: int, sW: int):
+        self.sF, self.sW = sF, sW
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return sign_copy(x, self.sF, self.sW)
+
+
 def _orbit_symmetries():
-    return [lambda x, a=a, b=b: sign_copy(x, a, b) for a, b in SIGNS[1:]]
+    return [_SignFlip(a, b) for a, b in SIGNS[1:]]
 
 
 def _parameter_solve(system, params: np.ndarray, seed: int, options: SolveOptions, via=None) -> Result:
