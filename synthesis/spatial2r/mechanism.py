@@ -103,6 +103,60 @@ def _signed_angles(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray
     return np.arctan2(cross3(a, b) @ axis, b @ a)
 
 
+def _axis_rotations(u: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """R(u_m, θ_mk) for unit axes u (M, 3) and angles θ (M, k) -> (M, k, 3, 3) (Rodrigues,
+    the formula of :func:`rotation_matrices` with one axis per row)."""
+    c, s = np.cos(theta)[..., None, None], np.sin(theta)[..., None, None]
+    z = np.zeros(u.shape[0])
+    K = np.stack([np.stack([z, -u[:, 2], u[:, 1]], -1), np.stack([u[:, 2], z, -u[:, 0]], -1),
+                  np.stack([-u[:, 1], u[:, 0], z], -1)], -2)[:, None]
+    uu = (u[:, :, None] * u[:, None, :])[:, None]
+    return c * np.eye(3) + s * K + (1.0 - c) * uu
+
+
+def _axis_screws(u: np.ndarray, point: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """Rot(u_m, c_m; θ_mk) -> (M, k, 4, 4), as :func:`screw_transforms` per row."""
+    R = _axis_rotations(u, theta)
+    T = np.zeros(R.shape[:-2] + (4, 4))
+    T[..., :3, :3] = R
+    T[..., :3, 3] = point[:, None, :] - np.einsum("mkij,mj->mki", R, point)
+    T[..., 3, 3] = 1.0
+    return T
+
+
+def joint_angles_batch(mechanisms, T: np.ndarray) -> np.ndarray:
+    """The joint angles (θ1, θ2) that carry pose 1 of each mechanism to each of its poses,
+    with the forward-kinematics residual of reaching them: ``mechanisms`` M of them, ``T``
+    (M, k, 4, 4); returns (M, k, 4) rows (θ1, θ2, position residual mm, rotation
+    residual). The construction of :meth:`Mechanism.joint_angles`: θ1 turns W1 into
+    W_j = R_1j W1 about F (angles measured in the plane normal to F); θ2 is the
+    rotation left, R(F, -θ1) R_1j, measured about W1 on a vector u normal to W1; then
+    T(θ1, θ2) = Rot(F, B; θ1) Rot(W1, P1; θ2) T1 against the pose."""
+    T = np.asarray(T, dtype=float)
+    F = np.array([m.F for m in mechanisms])
+    W = np.array([m.W1 for m in mechanisms])
+    B = np.array([m.B for m in mechanisms])
+    P = np.array([m.P1 for m in mechanisms])
+    T1 = np.array([m.T1 for m in mechanisms])
+    R1j = T[..., :3, :3] @ np.swapaxes(T1[:, None, :3, :3], -1, -2)  # (M, k, 3, 3)
+    Wj = np.einsum("mkij,mj->mki", R1j, W)
+
+    def signed(a, b, axis):  # angle from a (M, 3) to b (M, k, 3) about axis (M, 3)
+        a = a - np.sum(a * axis, axis=-1, keepdims=True) * axis
+        ax = axis[:, None, :]
+        b = b - np.sum(b * ax, axis=-1, keepdims=True) * ax
+        return np.arctan2(np.sum(cross3(a[:, None, :], b) * ax, axis=-1), np.sum(b * a[:, None, :], axis=-1))
+
+    th1 = signed(W, Wj, F)
+    Rrest = _axis_rotations(F, -th1) @ R1j
+    u = np.array([_perpendicular(w) for w in W])
+    th2 = signed(u, np.einsum("mkij,mj->mki", Rrest, u), W)
+    Tr = _axis_screws(F, B, th1) @ _axis_screws(W, P, th2) @ T1[:, None]
+    pos = np.linalg.norm(Tr[..., :3, 3] - T[..., :3, 3], axis=-1)
+    rot = np.max(np.abs(Tr[..., :3, :3] - T[..., :3, :3]), axis=(-2, -1))
+    return np.stack([th1, th2, pos, rot], axis=-1)
+
+
 def _perpendicular(u: np.ndarray) -> np.ndarray:
     k = int(np.argmin(np.abs(u)))
     e = np.zeros(3)
@@ -304,19 +358,9 @@ class Mechanism:
 
     def joint_angles_many(self, T: np.ndarray) -> np.ndarray:
         """:meth:`joint_angles` for poses T (k, 4, 4) at once: (k, 4) rows (θ1, θ2,
-        position residual mm, rotation residual), by the same construction."""
-        T = np.asarray(T, dtype=float)
-        R1j = T[:, :3, :3] @ self.T1[:3, :3].T
-        F, W = self.F, self.W1
-        Wj = R1j @ W
-        th1 = _signed_angles(W, Wj, F)
-        Rrest = rotation_matrices(F, -th1) @ R1j
-        u = _perpendicular(W)
-        th2 = _signed_angles(u, Rrest @ u, W)
-        Tr = self.forward(th1, th2)
-        pos = np.linalg.norm(Tr[:, :3, 3] - T[:, :3, 3], axis=1)
-        rot = np.max(np.abs(Tr[:, :3, :3] - T[:, :3, :3]), axis=(1, 2))
-        return np.stack([th1, th2, pos, rot], axis=1)
+        position residual mm, rotation residual), by the same construction
+        (:func:`joint_angles_batch`)."""
+        return joint_angles_batch([self], np.asarray(T, dtype=float)[None])[0]
 
     def inverse(self, T, *, rotation_length: float | None = None, grid: int = 24) -> InverseSolution:
         """The joint angles (θ1, θ2) that reach the pose ``T`` (4x4), or come closest.

@@ -32,7 +32,7 @@ from ..homotopy.parameter import solve_parameter_batch
 from ..poses import Pose, as_poses
 from .degenerate import check_pose_set
 from .equations import GROUPS, UNKNOWNS, displacement_parameters
-from .mechanism import PERPENDICULAR_TOL, Mechanism, cross3
+from .mechanism import PERPENDICULAR_TOL, Mechanism, cross3, joint_angles_batch
 from .precomputed import (SIGNS, displacement_quaternions, family_point, load_start, rotation_paths, sign_copy,
                           sign_orbit)
 
@@ -468,12 +468,15 @@ def _finish(system, insts, firsts, method: str, seed: int, options: SolveOptions
         xs = np.array([f["x"] for st in staged for f in st["found"]])
         ps = np.array([inst.params for inst, st in zip(insts, staged) for _ in st["found"]])
         certs = krawczyk_batch(system, xs, ps)
+    found = [(f, inst) for inst, st in zip(insts, staged) for f in st["found"]]
+    ja = joint_angles_batch([f["mech"] for f, _ in found], np.array([[p.matrix for p in inst.poses] for _, inst in found])) \
+        if found else []
     out = []
     k = 0
     for inst, st in zip(insts, staged):
         mechs = []
         for f in st["found"]:
-            mechs.append(_synthesized(f, inst, certs[k]))
+            mechs.append(_synthesized(f, inst, certs[k], ja[k]))
             k += 1
         mechs.sort(key=lambda m: m.L2)
         out.append(SynthesisResult(
@@ -565,11 +568,11 @@ def _stages(system, inst: _Instance, result, method: str, seed: int, options: So
             "found": found, "n_real": n_real}
 
 
-def _synthesized(f: dict, inst: _Instance, cert) -> SynthesizedMechanism:
-    """One found mechanism with its joint angles at every pose, the forward-kinematics
-    residual of reaching each, and its certificate."""
+def _synthesized(f: dict, inst: _Instance, cert, ja: np.ndarray) -> SynthesizedMechanism:
+    """One found mechanism with its joint angles at every pose and the forward-kinematics
+    residual of reaching each (``ja``, :func:`~synthesis.spatial2r.mechanism.joint_angles_batch`),
+    and its certificate."""
     mech = f["mech"]
-    ja = mech.joint_angles_many(np.array([p.matrix for p in inst.poses]))
     angles = ja[:, :2].copy()
     resid = ja[:, 2:]
     angles[0] = 0.0  # pose 1 is the reference by construction
