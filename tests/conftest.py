@@ -81,3 +81,19 @@ def assert_outputs_cleared(path):
     for cell in nb.cells:
         if cell.cell_type == "code":
             assert cell.outputs == [] and cell.execution_count is None
+
+
+def nearly_planar_family(n: int = 10):
+    """n nearly planar pose triples (issue 17): triple k comes from a random mechanism whose
+    axes are ``tilt`` apart (tilts 1e-3 .. 1e-6 rad, log-spaced), seeded by [17, k], moved
+    by random joint angles of 30-150°. Returns [(tilt, mechanism, [T1, T2, T3])]: every
+    rotation is nearly about one axis, like the stored ``nearly_planar`` triple."""
+    from synthesis.spatial2r import random_mechanism
+
+    out = []
+    for k, tilt in enumerate(np.logspace(-3, -6, n)):
+        g = np.random.default_rng([17, k])
+        m = random_mechanism(g, alpha_range_deg=(np.degrees(tilt),) * 2)
+        ang = np.radians(g.uniform(30, 150, (2, 2)) * g.choice([-1, 1], (2, 2)))
+        out.append((float(tilt), m, [m.T1] + [m.forward(a, b) for a, b in ang]))
+    return out

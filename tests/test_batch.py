@@ -18,6 +18,8 @@ from synthesis.errors import DegeneratePosesError, PoseError
 from synthesis.homotopy import kernels
 from synthesis.spatial2r import random_mechanism, synthesize, synthesize_batch
 
+from conftest import nearly_planar_family
+
 REF = json.loads((Path(__file__).parent / "data" / "phc_2r_reference.json").read_text())
 
 
@@ -73,14 +75,20 @@ def test_batch_recovers_every_generating_mechanism_certified(batch_200):
 
 
 def test_batch_with_hard_triples_falls_back_per_triple():
-    """The nearly planar triple of issue 17 (two orbits fail on the direct path) in a batch
-    between easy ones: only it takes the detour / full solve, and every answer equals the
-    one-by-one answer."""
+    """Hard triples in a batch between easy ones: the stored nearly planar triple of issue 17
+    (its two orbits at infinity now end on the fast path), and a nearly planar one (tilt 1e-5)
+    with a path whose last endgame samples do not converge, which still takes the detour and
+    the full solve. Only that one falls back, and every answer equals the one-by-one answer."""
     easy = [p for _, p in _triples(3, seed=7)]
     hard = [np.array(T) for T in REF["triples"]["nearly_planar"]["poses"]]
-    batch = synthesize_batch([easy[0], hard, easy[1], easy[2]])
-    assert batch[1].detour_solve is not None and all(r.detour_solve is None for r in (batch[0], batch[2], batch[3]))
-    for poses, r in zip([easy[0], hard, easy[1], easy[2]], batch):
+    tilt, _, lost = nearly_planar_family(10)[6]
+    assert abs(tilt - 1e-5) < 1e-12
+    cases = [easy[0], hard, easy[1], lost, easy[2]]
+    batch = synthesize_batch(cases)
+    assert batch[3].detour_solve is not None and batch[3].fell_back
+    assert all(batch[k].detour_solve is None and not batch[k].fell_back for k in (0, 1, 2, 4))
+    assert [q.fate for q in batch[1].solve.paths].count("at_infinity") == 2
+    for poses, r in zip(cases, batch):
         _same_content(synthesize(poses), r)
 
 

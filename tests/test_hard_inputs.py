@@ -20,8 +20,11 @@ from synthesis.homotopy import phcpack
 from synthesis.homotopy.extended import newton_test
 from synthesis.spatial2r import random_mechanism, synthesize, two_r_system
 from synthesis.spatial2r.equations import constraint_equations
+from synthesis.spatial2r.mechanism import Mechanism
 from synthesis.spatial2r.precomputed import sign_orbit
-from synthesis.spatial2r.synthesize import solver_parameters
+from synthesis.spatial2r.synthesize import same_dyad, solver_parameters
+
+from conftest import nearly_planar_family
 
 REF = json.loads((Path(__file__).parent / "data" / "phc_2r_reference.json").read_text())
 
@@ -139,16 +142,114 @@ def test_fallback_keeps_the_orbits_that_succeeded_and_equals_the_full_solve(monk
     assert min(np.max(np.abs(u.B - m.B)) for u in r.mechanisms) < 1e-6  # the constructed mechanism
 
 
+def test_nearly_planar_triple_finishes_on_the_fast_path():
+    """Before: paths 2 and 4 stopped at s = 0.002-0.003 (the Jacobian's condition number grows
+    like s^-3 there, 1e8 at s = 0.005), counted as failed, and the triple took the detour and
+    the full 264-path solve (4.5 s here). Now they end at infinity on the evidence of their
+    last endgame samples, and the six parameter paths alone give the answer, equal to the full
+    multihomogeneous solve's and to PHCpack's."""
+    poses = _poses("nearly_planar")
+    r = synthesize(poses)
+    assert r.detour_solve is None and not r.fell_back and r.full_solve is None and r.notes == ()
+    fates = [q.fate for q in r.solve.paths]
+    assert fates.count("regular") == 4 and fates.count("at_infinity") == 2 and "failed" not in fates
+    for q in r.solve.paths:
+        if q.fate == "at_infinity":
+            assert q.message.startswith("at infinity: over its last three endgame samples")
+            # the endgame's estimate in homogeneous coordinates (F, B, W1, P1, then h of {F}, {W1},
+            # {B, P1}): F or W1 far from a real unit vector, whose ratio |h| / max|X| would be 1
+            X = np.abs(q.projective)
+            assert min(X[12] / max(X[0:3].max(), X[12]), X[13] / max(X[6:9].max(), X[13])) < 0.1
+    full = synthesize(poses, method="multihomogeneous")
+    assert r.real_solutions == full.real_solutions == 8 and len(r.mechanisms) == len(full.mechanisms) == 2
+    for u, v in zip(r.mechanisms, full.mechanisms):
+        assert np.allclose(u.B, v.B, rtol=0, atol=1e-8) and np.allclose(u.W1, v.W1, rtol=0, atol=1e-10)
+        assert np.allclose(u.F, v.F, rtol=0, atol=1e-10) and np.allclose(u.P1, v.P1, rtol=0, atol=1e-8)
+    _, origin, L = solver_parameters(poses)
+    real = _phc("nearly_planar", kinds=("real",)).real
+    for m in r.mechanisms:
+        x = np.concatenate([m.F, (m.B - origin) / L, m.W1, (m.P1 - origin) / L])
+        assert _covered(sign_orbit(x), real, 1e-6) == 4
+
+
+def test_nearly_planar_family_fast_result_contains_every_real_mechanism_of_the_full_solve():
+    """Ten nearly planar triples (axes 1e-3 .. 1e-6 rad apart, ``nearly_planar_family``): the
+    fast result, whatever path it takes, holds the generating mechanism and every real
+    mechanism the full 264-path solve finds. Before the stopped paths could end at infinity
+    1 of the 10 finished on the fast path alone (the others took the detour, 9 the full solve
+    too); now 9 do (at tilt 1e-5 a path's last samples do not converge, q > 1, so it still
+    fails honestly and the fallback supplies the answer)."""
+    fast_only = 0
+    for tilt, gen, poses in nearly_planar_family(10):
+        r = synthesize(poses, certify=False)
+        full = synthesize(poses, method="multihomogeneous", certify=False)
+        _, origin, L = solver_parameters(poses)
+        for v in full.mechanisms:
+            assert any(same_dyad(u.mechanism, v.mechanism, L, origin, tol=1e-6) for u in r.mechanisms), tilt
+        assert any(np.max(np.abs(u.F - gen.F)) < 1e-6 and np.max(np.abs(u.W1 - gen.W1)) < 1e-6 for u in r.mechanisms)
+        assert r.real_solutions == 4 * len(r.mechanisms)
+        fast_only += r.detour_solve is None and not r.fell_back
+    assert fast_only >= 8
+
+
 def test_full_solve_fallback_keeps_the_parameter_orbits():
-    """On the nearly planar triple two orbits fail on the parameter path (they run off
-    towards infinity near s = 0.002); what the runs found is kept, and the count is honest."""
-    r = synthesize(_poses("nearly_planar"))
+    """The fallback is still there for paths that stop without the evidence of infinity: with
+    the bound the endgame asks of a stopped path made impossibly strict, paths 2 and 4 of the
+    nearly planar triple fail, the detour fails too (other paths), and the full 264-path solve
+    supplies the orbits; the two real orbits the direct parameter homotopy found are kept, the
+    answer equals the full solve's and the count is honest."""
+    from synthesis.homotopy import EndgameOptions, SolveOptions
+
+    strict = SolveOptions(endgame=EndgameOptions(stall_infinity_groups=(0, 1), stall_infinity_ratio=1e-12))
+    poses = _poses("nearly_planar")
+    r = synthesize(poses, options=strict)
+    bad = [q.index for q in r.solve.paths if q.fate == "failed"]
+    assert bad and all("tracking stopped in the endgame" in r.solve.paths[i].message for i in bad)
+    assert r.detour_solve is not None and r.fell_back
+    assert r.full_solve is not None and r.full_solve.counts["tracked"] == 264
+    assert any("full 264-path solve" in n for n in r.notes)
     kept = [s for s in r.solve.solutions if s.fate == "regular" and s.is_real]
     assert len(kept) == 2  # both real orbits come from the direct parameter homotopy
-    if r.fell_back:
-        assert r.full_solve is not None and r.full_solve.counts["tracked"] == 264
-        assert any("full 264-path solve" in n for n in r.notes)
-    assert r.real_solutions == 4 * len(r.mechanisms) == 8
+    # what succeeded is kept: each mechanism is, to the bit, the canonical form of a direct-run solution
+    _, origin, L = solver_parameters(poses)
+    for sol in kept:
+        x = sol.x.real
+        mech = Mechanism(F=x[0:3], B=x[3:6] * L + origin, W1=x[6:9], P1=x[9:12] * L + origin, T1=poses[0]).canonical()
+        assert any(all(np.array_equal(getattr(m, k), getattr(mech, k)) for k in ("F", "B", "W1", "P1")) for m in r.mechanisms)
+    full = synthesize(poses, method="multihomogeneous", options=strict)
+    assert r.real_solutions == 4 * len(r.mechanisms) == 8 and len(full.mechanisms) == 2
+    for u, v in zip(r.mechanisms, full.mechanisms):
+        assert np.allclose(u.B, v.B, rtol=0, atol=1e-6) and np.allclose(u.W1, v.W1, rtol=0, atol=1e-10)
+
+
+def test_a_stopped_path_is_at_infinity_only_on_evidence():
+    """``stalled_at_infinity`` on samples of constructed Puiseux series X(s) (one group: x, y
+    and h = X[2]), at the endgame's sample points s = 0.1 x 0.25^k: a path with h = a s is at
+    infinity; one whose h tends to a constant of order one, one whose samples do not converge,
+    and one in a group not named are not."""
+    from synthesis.homotopy.endgame import EndgameOptions, _h_ratios, stalled_at_infinity
+
+    groups_h = [([0, 1], 2)]
+    s = 0.1 * 0.25 ** np.arange(2, 5)  # the last three samples: 6.25e-3, 1.6e-3, 3.9e-4 (as on the hard triple)
+
+    def samples(f):
+        X = np.array([f(v) for v in s])[:, None, :]  # (3, 1, 3)
+        r = _h_ratios(X[:, 0], groups_h)[:, 0]
+        nu = (np.log(r[1:] / r[:-1]) / np.log(0.25))[:, None, None]  # as track_to_end measures it
+        return X, s[:, None], nu
+
+    opts = EndgameOptions(stall_infinity_groups=(0,))
+    cases = {
+        "h = a s": (lambda v: np.array([1 + 0.3 * v, 1j - 2 * v, 0.7 * v + 2 * v * v]), True),
+        "h -> 0.5": (lambda v: np.array([1 + 0.3 * v, 1j - 2 * v, 0.5 + 0.7 * v]), False),
+        "not converging": (lambda v: np.array([1 + 1e-5 / v, 1j, 0.7 * v]), False),
+    }
+    for name, (f, expect) in cases.items():
+        hit, why = stalled_at_infinity(*samples(f), groups_h, opts)
+        assert bool(hit[0]) is expect, name
+        assert (why[0] is not None) is expect
+    hit, _ = stalled_at_infinity(*samples(cases["h = a s"][0]), groups_h, EndgameOptions())  # no group named
+    assert not hit.any()
 
 
 @pytest.mark.parametrize("seed", [0, 3])

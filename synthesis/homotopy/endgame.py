@@ -48,6 +48,17 @@ class EndgameOptions:
     # steadily on its way there: at 1e-3 such paths were called infinite, at 1e-5 none
     infinity_ratio: float = 1e-5
     min_valuation: float = 0.1
+    # a path that stops in the endgame zone (step size below the minimum, or too many steps:
+    # the accuracy limit of double precision, e.g. a singular point at infinity where the
+    # Jacobian's condition number grows like a power of 1/s) is at infinity, not failed, when
+    # in one of the groups ``stall_infinity_groups`` (indices into the partition) the
+    # valuation of h_g stayed positive and steady over its last three samples, and the
+    # samples' geometric convergence bounds h_g / max|X_g| at s = 0 by ``stall_infinity_ratio``
+    # (:func:`stalled_at_infinity`). Off by default: give the groups in which no wanted
+    # solution can have a ratio that small (for the 2R system, the unit vectors F and W1 of
+    # every real mechanism have ratio at least 1)
+    stall_infinity_groups: tuple = ()
+    stall_infinity_ratio: float = 0.1
     # Cauchy only
     samples: int = 16
     closure_tol: float = 1e-8
@@ -77,6 +88,59 @@ def _h_ratios(X, groups_h):
     for g, (cols, hc) in enumerate(groups_h):
         out[:, g] = np.abs(X[:, hc]) / np.maximum(np.max(np.abs(X[:, cols]), axis=1), np.abs(X[:, hc]))
     return out
+
+
+def stalled_at_infinity(HX, HS, nu, groups_h, options: EndgameOptions):
+    """Which of the paths that stopped in the endgame zone are at infinity, and the evidence.
+
+    ``HX`` (3, N, n) and ``HS`` (3, N) are each path's last three endgame samples (oldest
+    first, at s_k = start_radius ratio^k), ``nu`` (2, N, m) the valuations of h_g / max|X_g|
+    measured between them (|h_g| ~ s^ν). A path is at infinity in a group g of
+    ``options.stall_infinity_groups`` when
+
+    * h_g decays steadily: ν >= ``min_valuation`` on both intervals, the two estimates
+      within a factor of two of each other (near s = 0 a path is a Puiseux series, and
+      the valuation estimates settle to the exponent of h_g's leading term: Morgan, Sommese
+      & Wampler, Numer. Math. 63, 1992; HomotopyContinuation.jl's ``judge`` declares a path
+      at infinity from such valuation estimates that agree, with a negative valuation in
+      affine coordinates, i.e. a positive one of h_g);
+    * the group's coordinates X_g, h_g converge geometrically: q = |Δ_2| / |Δ_1| < 1 for the
+      differences of successive samples, as a power series in s^(1/c) makes them;
+    * and the motion still to come, at most R = |Δ_2| q / (1 - q) by the same geometric
+      decrease, cannot lift the ratio: (|h_g| + R) / (max|X_g| - R) at the last sample, a
+      bound on h_g / max|X_g| at s = 0, is at most ``options.stall_infinity_ratio``.
+
+    The bound is the safeguard: in a group where every wanted solution has h_g / max|X_g|
+    of order one (unit vectors), a path held below it does not end at one of them.
+    Returns (mask (N,), messages: the evidence, or None).
+    """
+    e = options
+    N = HX.shape[1]
+    out = np.zeros(N, dtype=bool)
+    why: list[str | None] = [None] * N
+    if not e.stall_infinity_groups or not groups_h:
+        return out, why
+    ok = np.isfinite(HX).all(axis=(0, 2)) & np.isfinite(HS).all(axis=0)
+    for g in e.stall_infinity_groups:
+        cols, hc = groups_h[g]
+        cg = list(cols) + [hc]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d1 = np.max(np.abs(HX[1][:, cg] - HX[0][:, cg]), axis=1)
+            d2 = np.max(np.abs(HX[2][:, cg] - HX[1][:, cg]), axis=1)
+            q = d2 / d1
+            R = d2 * q / (1.0 - q)
+            bound = (np.abs(HX[2, :, hc]) + R) / (np.max(np.abs(HX[2][:, cols]), axis=1) - R)
+        n0, n1 = nu[0, :, g], nu[1, :, g]
+        steady = (n0 >= e.min_valuation) & (n1 >= e.min_valuation) & (np.maximum(n0, n1) <= 2 * np.minimum(n0, n1))
+        hit = (ok & steady & (q > 0) & (q < 1) & np.isfinite(bound) & (bound > 0)
+               & (bound <= e.stall_infinity_ratio) & ~out)
+        for i in np.nonzero(hit)[0]:
+            why[i] = (f"at infinity: over its last three endgame samples (s = {HS[0, i]:.3g} .. {HS[2, i]:.3g}) the "
+                      f"homogenising coordinate of group {g} decayed as s^{n0[i]:.2f}, then s^{n1[i]:.2f}, and the "
+                      f"samples' geometric convergence (ratio {q[i]:.2f}) bounds |h|/max|X| there by {bound[i]:.2g} "
+                      "at s = 0")
+        out |= hit
+    return out, why
 
 
 def cauchy_endgame(hom, X, options: EndgameOptions = EndgameOptions()):
@@ -178,9 +242,14 @@ def track_to_end(hom, X0, tracker: TrackerOptions, options: EndgameOptions = End
     the endgame's tracker settings (``options.tracker``: tolerance, minimum step,
     steps per sample) apply.
 
+    A path is at infinity when, in some group, h_g / max|X_g| is below ``infinity_ratio``
+    with a steady positive valuation; and, in the groups ``stall_infinity_groups``, when it
+    stops in the endgame zone with the evidence :func:`stalled_at_infinity` asks for.
+
     Returns a dict: ``X`` (endpoint estimates, or the last point), ``converged``,
-    ``cycle``, ``infinite``, ``reached_endgame``, ``failed``, ``failed_reason``,
-    ``steps``, ``rejected``, ``tau``.
+    ``cycle``, ``infinite``, ``reached_endgame``, ``failed``, ``failed_reason`` (why a
+    path failed; for a stopped path found at infinity, the evidence), ``steps``,
+    ``rejected``, ``tau``.
     """
     o, e = tracker, options
     X = np.array(X0, dtype=complex, copy=True)
@@ -314,6 +383,15 @@ def track_to_end(hom, X0, tracker: TrackerOptions, options: EndgameOptions = End
             for i in over:
                 reason[i] = f"endgame estimates did not settle down to s = {np.exp(-tau[i]):.3g}"
             status[over] = DONE
+    # a path stopped in the endgame zone (the accuracy limit of double precision near a singular
+    # point at infinity) may be at infinity on the evidence of its last samples
+    stopped = np.nonzero(failed & in_eg & (samples >= 3) & ~converged & ~infinite)[0]
+    if e.stall_infinity_groups and m and stopped.size:
+        hit, why = stalled_at_infinity(HX[:, stopped], HS[:, stopped], nu[:, stopped], groups_h, e)
+        for j in np.nonzero(hit)[0]:
+            i = stopped[j]
+            infinite[i] = True
+            reason[i] = f"{why[j]} ({reason[i]})"
     best = np.where(np.isfinite(est).all(axis=1)[:, None], est, X)
     return {
         "X": best,
@@ -330,4 +408,4 @@ def track_to_end(hom, X0, tracker: TrackerOptions, options: EndgameOptions = End
     }
 
 
-__all__ = ["EndgameOptions", "cauchy_endgame", "track_to_end"]
+__all__ = ["EndgameOptions", "cauchy_endgame", "track_to_end", "stalled_at_infinity"]

@@ -452,7 +452,7 @@ def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions, index
             continue
         if eg["infinite"][i]:
             fates[i] = AT_INFINITY
-            msgs[i] = "at infinity (a homogenising coordinate decays as a positive power of s)"
+            msgs[i] = eg["failed_reason"][i] or "at infinity (a homogenising coordinate decays as a positive power of s)"
             continue
         for g, cols in enumerate(gidx):
             affine[i, cols] = Xi[cols] / Xi[hidx[g]]

@@ -526,6 +526,27 @@ def _synthesized(f: dict, inst: _Instance, cert) -> SynthesizedMechanism:
     )
 
 
+#: the groups of GROUPS whose unknowns are unit vectors (F, W1): a real mechanism has
+#: h / max|X| = 1 in both, so a parameter path held there below the endgame's
+#: ``stall_infinity_ratio`` ends at no real mechanism (see :func:`_fast_options`)
+UNIT_VECTOR_GROUPS = tuple(k for k, g in enumerate(GROUPS) if g[0][0] in "fw")
+
+
+def _fast_options(options: SolveOptions) -> SolveOptions:
+    """The options of the parameter homotopy: a path that stops in the endgame zone is at
+    infinity when its last samples say so in F's or W1's group
+    (:func:`~synthesis.homotopy.endgame.stalled_at_infinity`). On nearly planar triples
+    (issue 17) the orbits that are not mechanisms run off to infinity in every group with
+    h ~ s, while the Jacobian's condition number grows like s^-3 (1e8 at s = 0.005) and the
+    tracker stops there; without this they counted as failed and sent the triple to the
+    detour and the full solve. A path whose ratio in F's or W1's group is bounded below the
+    threshold cannot end at a real unit vector, so no real mechanism is lost; a path that
+    stops without that evidence still fails. Options that name groups already are kept."""
+    if options.endgame.stall_infinity_groups:
+        return options
+    return replace(options, endgame=replace(options.endgame, stall_infinity_groups=UNIT_VECTOR_GROUPS))
+
+
 def _orbit_symmetries():
     return [lambda x, a=a, b=b: sign_copy(x, a, b) for a, b in SIGNS[1:]]
 
@@ -538,6 +559,7 @@ def _parameter_solve(system, params: np.ndarray, seed: int, options: SolveOption
     homotopy for one instance."""
     if via is None:
         return _parameter_solve_batch(system, np.asarray(params)[None, :], seed, options)[0]
+    options = _fast_options(options)
     start = load_start()
     x0 = start.solutions[start.representatives]
     q1, d1 = displacement_quaternions(params)
@@ -557,6 +579,7 @@ def _parameter_solve_batch(system, params: np.ndarray, seed: int, options: Solve
     sign-orbit representatives tracked along the rotation-family path from the stored
     member to each target (:func:`~synthesis.spatial2r.precomputed.rotation_paths`,
     :func:`~synthesis.homotopy.parameter.solve_parameter_batch`)."""
+    options = _fast_options(options)
     start = load_start()
     x0 = start.solutions[start.representatives]
     qd = [displacement_quaternions(p) for p in params]
