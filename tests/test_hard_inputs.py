@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from synthesis.cli import main
-from synthesis.errors import DegeneratePosesError, NoSolutionError, PoseError
+from synthesis.errors import DegeneratePosesError, NoSolutionError, PoseError, SolverError
 from synthesis.homotopy import phcpack
 from synthesis.homotopy.extended import newton_test
 from synthesis.spatial2r import random_mechanism, synthesize, two_r_system
@@ -226,7 +226,8 @@ def test_a_stopped_path_is_at_infinity_only_on_evidence():
     """``stalled_at_infinity`` on samples of constructed Puiseux series X(s) (one group: x, y
     and h = X[2]), at the endgame's sample points s = 0.1 x 0.25^k: a path with h = a s is at
     infinity; one whose h tends to a constant of order one, one whose samples do not converge,
-    and one in a group not named are not."""
+    one still too far from infinity for the bound (h = 200 s: ratio 0.08 at the last sample), and
+    one in a group not named are not."""
     from synthesis.homotopy.endgame import EndgameOptions, _h_ratios, stalled_at_infinity
 
     groups_h = [([0, 1], 2)]
@@ -242,7 +243,8 @@ def test_a_stopped_path_is_at_infinity_only_on_evidence():
     cases = {
         "h = a s": (lambda v: np.array([1 + 0.3 * v, 1j - 2 * v, 0.7 * v + 2 * v * v]), True),
         "h -> 0.5": (lambda v: np.array([1 + 0.3 * v, 1j - 2 * v, 0.5 + 0.7 * v]), False),
-        "not converging": (lambda v: np.array([1 + 1e-5 / v, 1j, 0.7 * v]), False),
+        "not converging": (lambda v: np.array([1 + 1e-5 / v, 1j, 0.7 * v]), False),  # q > 1: no geometric bound
+        "h = 200 s": (lambda v: np.array([1 + 0.3 * v, 1j - 2 * v, 200 * v]), False),  # only the bound rejects it
     }
     for name, (f, expect) in cases.items():
         hit, why = stalled_at_infinity(*samples(f), groups_h, opts)
@@ -250,6 +252,8 @@ def test_a_stopped_path_is_at_infinity_only_on_evidence():
         assert (why[0] is not None) is expect
     hit, _ = stalled_at_infinity(*samples(cases["h = a s"][0]), groups_h, EndgameOptions())  # no group named
     assert not hit.any()
+    with pytest.raises(SolverError, match="name no group"):
+        stalled_at_infinity(*samples(cases["h = a s"][0]), groups_h, EndgameOptions(stall_infinity_groups=(1,)))
 
 
 @pytest.mark.parametrize("seed", [0, 3])

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import SolverError
 from .tracker import (DONE, MAX_STEPS, MIN_STEP, RUNNING, STATUS_TEXT, Circle, LogRadial, TrackerOptions, advance, newton,
                       restrict, track, velocity)
 
@@ -120,6 +121,9 @@ def stalled_at_infinity(HX, HS, nu, groups_h, options: EndgameOptions):
     why: list[str | None] = [None] * N
     if not e.stall_infinity_groups or not groups_h:
         return out, why
+    bad = [g for g in e.stall_infinity_groups if not 0 <= int(g) < len(groups_h)]
+    if bad:
+        raise SolverError(f"stall_infinity_groups {bad} name no group of the partition (groups 0 .. {len(groups_h) - 1})")
     ok = np.isfinite(HX).all(axis=(0, 2)) & np.isfinite(HS).all(axis=0)
     for g in e.stall_infinity_groups:
         cols, hc = groups_h[g]
