@@ -466,7 +466,7 @@ def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions, index
     live &= ~inf_g.any(axis=1)
     for i in np.nonzero(live & eg["infinite"])[0]:
         fates[i] = AT_INFINITY
-        msgs[i] = "at infinity (a homogenising coordinate decays as a positive power of s)"
+        msgs[i] = eg["failed_reason"][i] or "at infinity (a homogenising coordinate decays as a positive power of s)"
     live &= ~np.asarray(eg["infinite"], dtype=bool)
     rows = np.nonzero(live)[0]
     with np.errstate(invalid="ignore", divide="ignore"):
