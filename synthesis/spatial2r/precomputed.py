@@ -247,13 +247,15 @@ def rotation_paths(q0, d0, q1, d1):
     The same parameters as :class:`RotationFamilyPath` from (λ q0, d0) (the parameter
     vector is laid out as in :func:`family_point`).
 
-    The start quaternions' scale is free: R(λ q) = R(q) for any complex λ ≠ 0, so the
-    start member is the same for every λ, but the path between is not. Each target and
-    displacement j takes the phase λ_j = |c| / c, c = q0_j . q1_j, that makes
-    λ_j q0_j . q1_j real and positive: the quaternions then move from one to the other
-    without turning through the opposite sign (q and -q give the same rotation), and the
-    denominator n_j(s) stays away from 0 on the way. On random pose triples this takes
-    the median number of tracker steps per path from 24 to 19 (issue 14)."""
+    The start quaternions' sign is free: R(-q) = R(q), so the start member is the same
+    for either sign, but the path between is not. Each target and displacement j takes
+    the sign λ_j = ±1 that makes Re(λ_j q0_j . q1_j) >= 0: the quaternion then moves
+    towards q1 rather than towards -q1 (the same rotation, on the far side). On random
+    pose triples this takes the median number of tracker steps per path from 24 to 19
+    (issue 14). (A complex phase λ_j = |c| / c, which makes the product real, saves as
+    many steps on random triples but sends three of ten nearly planar triples of
+    ``tests/conftest.py``'s family to the fallback; the sign sends none.)
+    """
     from ..homotopy.parameter import RationalPaths
 
     q1 = np.asarray(q1, dtype=complex)
@@ -261,7 +263,7 @@ def rotation_paths(q0, d0, q1, d1):
     B = q1.shape[0]
     q0 = np.asarray(q0, dtype=complex)
     c = np.sum(q0[None] * q1, axis=-1)  # (B, 2)
-    lam = np.where(np.abs(c) > 0.0, np.abs(c) / np.where(c == 0, 1.0, c), 1.0)
+    lam = np.where(np.real(c) < 0.0, -1.0, 1.0)  # (B, 2)
     dq = lam[:, :, None] * q0[None] - q1  # (B, 2, 4)
     dd = np.asarray(d0, dtype=complex)[None] - d1
     num = np.zeros((B, 3, 24), dtype=complex)
