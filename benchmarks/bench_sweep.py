@@ -25,12 +25,15 @@ sys.path.insert(0, str(ROOT))
 
 
 def _solve_only(task) -> float:
+    import numpy as np
+
     from synthesis.spatial2r import synthesize_batch
     from synthesis.sweep import perturbed_poses
 
     offsets, spec = task
     t0 = time.perf_counter()
-    synthesize_batch([perturbed_poses(spec, o) for o in offsets], errors="return")
+    synthesize_batch([perturbed_poses(spec, o) for o in offsets], errors="return",
+                     near=[np.array(T, dtype=float) for T in spec.poses])
     return time.perf_counter() - t0
 
 

@@ -251,7 +251,8 @@ def evaluate_chunk(task: tuple) -> list[list[dict]]:
     from .spatial2r import synthesize_batch
 
     poses = [perturbed_poses(spec, o) for o in offsets]
-    results = synthesize_batch(poses, seed=0, errors="return")
+    # the paths start next to the nominal poses (short paths; the same solutions as from the stored member)
+    results = synthesize_batch(poses, seed=0, errors="return", near=[np.array(T, dtype=float) for T in spec.poses])
     return [_sample_rows(index, o, spec, r) for index, o, r in zip(indices, offsets, results)]
 
 

@@ -157,3 +157,33 @@ def test_sweep_rows_do_not_depend_on_the_chunks():
     many = sweep(spec, progress=False, chunk_size=4)
     assert one.equals(many)
     assert auto_chunk_size(10_000, 2) == 1024 and auto_chunk_size(64, 2) == 8 and auto_chunk_size(1000, 2) == 125
+
+
+def test_paths_started_near_the_sweeps_nominal_poses_reach_the_same_mechanisms_in_fewer_steps():
+    """``near=``: 200 samples of the bundled sweep solved from a complex member next to the
+    nominal poses give the mechanisms the stored start member gives (equal to 1e-12 mm, the
+    same certification), and their paths take fewer tracker steps (measured: 9 against 31
+    median)."""
+    from dataclasses import replace
+
+    import synthesis.sweep as sw
+    from synthesis.errors import InputError
+    from synthesis.spatial2r.synthesize import near_start
+
+    spec = replace(sw.read_sweep(Path(sw.__file__).parent / "data" / "wpst_sweep.toml"), n=200, tune=False)
+    poses = [sw.perturbed_poses(spec, o) for o in sw.samples(spec)]
+    nominal = [np.array(T, dtype=float) for T in spec.poses]
+    plain = synthesize_batch(poses)
+    near = synthesize_batch(poses, near=nominal)
+    steps = lambda rs: np.median([q.steps for r in rs for q in r.solve.paths])  # noqa: E731
+    assert steps(near) < 0.5 * steps(plain)
+    for a, b in zip(plain, near):
+        assert len(a.mechanisms) == len(b.mechanisms) == 2 and a.real_solutions == b.real_solutions == 8
+        for u, v in zip(a.mechanisms, b.mechanisms):
+            for name in ("F", "W1", "B", "P1"):
+                assert np.max(np.abs(getattr(u, name) - getattr(v, name))) < 1e-12 * (1 + np.max(np.abs(getattr(u, name))))
+            assert u.certified == v.certified
+    q, d, x = near_start(nominal)
+    assert q.shape == (2, 4) and d.shape == (2, 3) and x.shape == (6, 12) and np.all(np.abs(x.imag).max(axis=1) > 1e-3)
+    with pytest.raises(InputError, match="eps = 0.0"):
+        near_start(nominal, eps=0.0)  # a real member: the paths from it to real triples may meet singularities

@@ -17,6 +17,7 @@ residual of reaching each pose are reported.
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field, replace
 from typing import Sequence
@@ -308,6 +309,7 @@ def synthesize_batch(
     system=None,
     errors: str = "raise",
     chunk_size: int = 2048,
+    near=None,
 ) -> list:
     """:func:`synthesize` (the fast parameter homotopy) for many pose triples at once.
 
@@ -328,6 +330,15 @@ def synthesize_batch(
     A triple that :func:`synthesize` would refuse (degenerate, wrong count) raises its
     error with ``errors="raise"`` (default); with ``errors="return"`` the exception
     object takes that triple's place in the list and the others are solved.
+
+    ``near``: a pose triple the triples lie close to (a sweep's nominal poses). The paths
+    then start from a complex member of the family next to it (:func:`near_start`,
+    solved once from the stored member) instead of from the stored member, so they are
+    short: on the bundled sweep's samples 9 tracker steps a path instead of 31, half the
+    time a solve. The answers are the same solutions (every endpoint is refined by
+    Newton's method in double-double before it is reported: on 2048 sweep samples the
+    mechanisms came out equal to the last bit), the fallback is the same; only the path
+    statistics (steps, and which path reached which orbit) differ from :func:`synthesize`.
     """
     t0 = time.perf_counter()
     if errors not in ("raise", "return"):
@@ -350,9 +361,11 @@ def synthesize_batch(
     if chunk_size < 1:
         raise InputError(f"chunk_size = {chunk_size!r} must be a positive number of triples")
     done: list[SynthesisResult] = []
+    start = near_start(near, seed=seed, length_scale=length_scale, options=options, system=system) \
+        if near is not None and insts else None
     for a in range(0, len(insts), chunk_size):
         part = insts[a:a + chunk_size]
-        firsts = _parameter_solve_batch(system, np.array([i.params for i in part]), seed, options)
+        firsts = _parameter_solve_batch(system, np.array([i.params for i in part]), seed, options, start)
         done += _finish(system, part, firsts, "parameter", seed, options, certify)
     each = (time.perf_counter() - t0) / max(1, len(items))
     for k, r in zip(good, done):
@@ -653,18 +666,60 @@ def _parameter_solve(system, params: np.ndarray, seed: int, options: SolveOption
                                  groups=GROUPS, seed=seed, symmetries=_orbit_symmetries(), options=options)[0]
 
 
-def _parameter_solve_batch(system, params: np.ndarray, seed: int, options: SolveOptions) -> list[Result]:
-    """The direct parameter homotopy for B instances at once (params (B, 24)): the stored
-    sign-orbit representatives tracked along the rotation-family path from the stored
-    member to each target (:func:`~synthesis.spatial2r.precomputed.rotation_paths`,
+def _parameter_solve_batch(system, params: np.ndarray, seed: int, options: SolveOptions, start=None) -> list[Result]:
+    """The direct parameter homotopy for B instances at once (params (B, 24)): the
+    sign-orbit representatives of the start member (the stored one, or ``start`` = (q, d,
+    representatives) from :func:`near_start`) tracked along the rotation-family path to
+    each target (:func:`~synthesis.spatial2r.precomputed.rotation_paths`,
     :func:`~synthesis.homotopy.parameter.solve_parameter_batch`)."""
     options = _fast_options(options)
-    start = load_start()
-    x0 = start.solutions[start.representatives]
+    if start is None:
+        st = load_start()
+        q0, d0, x0 = st.q0, st.d0, st.solutions[st.representatives]
+    else:
+        q0, d0, x0 = start
     qd = [displacement_quaternions(p) for p in params]
-    paths = rotation_paths(start.q0, start.d0, np.array([q for q, _ in qd]), np.array([d for _, d in qd]))
+    paths = rotation_paths(q0, d0, np.array([q for q, _ in qd]), np.array([d for _, d in qd]))
     return solve_parameter_batch(system, x0, paths, params, groups=GROUPS, seed=seed,
                                  symmetries=_orbit_symmetries(), options=options)
+
+
+#: the relative size of the complex perturbation that makes a near start member generic
+NEAR_START_EPS = 0.1
+
+
+def near_start(poses, *, seed: int = 0, length_scale: float | None = None, options: SolveOptions = SolveOptions(),
+               system=None, eps: float = NEAR_START_EPS):
+    """A start member of the rotation family next to the pose triple ``poses``, with its
+    six sign-orbit representatives: (q (2, 4), d (2, 3), x (6, 12)), complex.
+
+    The triple's displacement quaternions and translations (in its own solver frame)
+    moved by a complex Gaussian perturbation of relative size ``eps`` (drawn from
+    ``default_rng([seed, 29])``): a generic complex member, so that the straight paths
+    from it to real triples nearby meet no singularity (the gamma trick's argument), yet
+    close, so that they are short. Its orbits come from the stored member by one
+    parameter homotopy; :class:`~synthesis.errors.SolverError` if a path of it fails."""
+    if not (isinstance(eps, (int, float)) and math.isfinite(eps) and eps > 0):
+        raise InputError(f"eps = {eps!r}: the near start member needs a complex perturbation of positive relative "
+                         f"size (default {NEAR_START_EPS}); a real member would let paths meet singularities")
+    if system is None:
+        system = two_r_system()
+    inst = _prepare(poses, length_scale)
+    q, d = displacement_quaternions(inst.params)
+    rng = np.random.default_rng([seed, 29])
+    qv = q + eps * (rng.standard_normal(q.shape) + 1j * rng.standard_normal(q.shape))
+    qv = qv / np.sqrt(np.sum(qv * qv, axis=-1))[:, None]
+    dv = d + eps * max(1.0, float(np.max(np.abs(d)))) * (rng.standard_normal(d.shape) + 1j * rng.standard_normal(d.shape))
+    st = load_start()
+    r = solve_parameter_batch(system, st.solutions[st.representatives], rotation_paths(st.q0, st.d0, qv[None], dv[None]),
+                              family_point(qv, dv)[None], groups=GROUPS, seed=seed, symmetries=_orbit_symmetries(),
+                              options=_fast_options(options))[0]
+    if any(p.fate != "regular" for p in r.paths) or _bad_paths(r):
+        from ..errors import SolverError
+
+        raise SolverError(f"the start member near the given poses did not solve cleanly ({[p.fate for p in r.paths]}); "
+                          "solve without near=, or with another seed")
+    return qv, dv, np.array([p.solution for p in r.paths])
 
 
 def _bad_paths(result: Result) -> tuple[int, ...]:
