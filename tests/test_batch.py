@@ -76,14 +76,13 @@ def test_batch_recovers_every_generating_mechanism_certified(batch_200):
 
 def test_batch_with_hard_triples_falls_back_per_triple():
     """Hard triples in a batch between easy ones: the stored nearly planar triple of issue 17
-    (its two orbits at infinity now end on the fast path), and a nearly planar one (tilt
-    2.04e-6, triple 26 of a family of 30) with paths that stop without the evidence of
-    infinity, which still takes the detour and the full solve. Only that one falls back, and
-    every answer equals the one-by-one answer."""
+    (its two orbits at infinity now end on the fast path), and a nearly planar one (tilt 1e-5)
+    with a path whose last endgame samples do not converge, which still takes the detour and
+    the full solve. Only that one falls back, and every answer equals the one-by-one answer."""
     easy = [p for _, p in _triples(3, seed=7)]
     hard = [np.array(T) for T in REF["triples"]["nearly_planar"]["poses"]]
-    tilt, _, lost = nearly_planar_family(30)[26]
-    assert abs(tilt - 2.0433597178569395e-06) < 1e-15
+    tilt, _, lost = nearly_planar_family(10)[6]
+    assert abs(tilt - 1e-5) < 1e-12
     cases = [easy[0], hard, easy[1], lost, easy[2]]
     batch = synthesize_batch(cases)
     assert batch[3].detour_solve is not None and batch[3].fell_back
@@ -162,8 +161,8 @@ def test_sweep_rows_do_not_depend_on_the_chunks():
 def test_paths_started_near_the_sweeps_nominal_poses_reach_the_same_mechanisms_in_fewer_steps():
     """``near=``: 200 samples of the bundled sweep solved from a complex member next to the
     nominal poses give the mechanisms the stored start member gives (equal to 1e-12 mm, the
-    same certification), and their paths take fewer tracker steps (measured: 9 against 31
-    median)."""
+    same certification), and their paths take fewer tracker steps (measured on 1024 samples:
+    a median of 4 against 16.5)."""
     from dataclasses import replace
 
     import synthesis.sweep as sw

@@ -177,9 +177,8 @@ def test_nearly_planar_family_fast_result_contains_every_real_mechanism_of_the_f
     fast result, whatever path it takes, holds the generating mechanism and every real
     mechanism the full 264-path solve finds. Before the stopped paths could end at infinity
     1 of the 10 finished on the fast path alone (the others took the detour, 9 the full solve
-    too); now all 10 do (9 with the rotation paths of before issue 14's quaternion sign; in a
-    family of 30, 23 do, 6 take the detour and 1 the full solve: a path whose last samples do
-    not converge still fails honestly and the fallback supplies the answer)."""
+    too); now 9 do (at tilt 1e-5 a path's last samples do not converge, q > 1, so it still
+    fails honestly and the fallback supplies the answer)."""
     fast_only = 0
     for tilt, gen, poses in nearly_planar_family(10):
         r = synthesize(poses, certify=False)

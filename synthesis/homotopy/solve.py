@@ -71,11 +71,6 @@ class SolveOptions:
     # only costs time) and those whose endpoint is not a solution
     retry: bool = True
     retry_above_s: float = 1e-4
-    # the straight run of a parameter homotopy (no endgame; `_track_straight`) corrects its
-    # interior points to this relative accuracy, its last point to tracker.tol: one Newton
-    # iteration fewer on most steps. On 20,000 random 2R triples: the same mechanisms, 8
-    # triples with a failed or jumping path instead of 30, 8 % less time (issue 14).
-    straight_mid_tol: float | None = 1e-4
 
 
 def _resolve_groups(system: System, groups) -> list[list[int]]:
@@ -240,7 +235,7 @@ def run_paths(system: System, p, hom, S: np.ndarray, gidx, o: SolveOptions, endg
     hidx = [system.n_variables + g for g in range(len(gidx))]
     groups_h = list(zip(gidx, hidx))
     if not endgame:
-        eg = _track_straight(hom, S, _straight(o))
+        eg = _track_straight(hom, S, o.tracker)
     elif o.endgame.method == "power_series":
         eg = track_to_end(hom, S, o.tracker, o.endgame, groups_h)
     elif o.endgame.method == "cauchy":
@@ -298,7 +293,7 @@ def run_paths_batch(system: System, p: np.ndarray, hom, S: np.ndarray, gidx, o: 
     local = np.arange(Npaths) - np.repeat(bounds[:-1], sizes)
     hidx = [system.n_variables + g for g in range(len(gidx))]
     groups_h = list(zip(gidx, hidx))
-    eg = _track_straight(hom, S, _straight(o))
+    eg = _track_straight(hom, S, o.tracker)
     eg["retried"] = np.zeros(Npaths, dtype=bool)
     paths = list(_classify(system, p, S, eg, gidx, hidx, o, local))
 
@@ -368,14 +363,6 @@ def _tighter(t: TrackerOptions) -> TrackerOptions:
         max_steps=t.max_steps * 2,
         min_step=min(t.min_step, 1e-12),
     )
-
-
-def _straight(o: SolveOptions) -> TrackerOptions:
-    """The tracker of the straight run: ``o.tracker`` with ``o.straight_mid_tol`` for the
-    interior steps (unless the tracker sets its own ``mid_tol``)."""
-    if o.tracker.mid_tol is None and o.straight_mid_tol is not None:
-        return replace(o.tracker, mid_tol=o.straight_mid_tol)
-    return o.tracker
 
 
 def _track_straight(hom, S, tracker: TrackerOptions) -> dict:

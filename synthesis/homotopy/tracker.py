@@ -55,9 +55,12 @@ class TrackerOptions:
     max_step: float = 0.5
     min_step: float = 1e-12
     max_steps: int = 2000
-    #: Newton's tolerance at the steps that do not land on the end of the run (None: ``tol``).
-    #: Those points only start the next step, whose corrector pulls back onto the path
-    #: anyway; the step that lands on the end meets ``tol``.
+    #: Newton's tolerance at the steps that do not land on the end of the run (None: ``tol``,
+    #: the default everywhere). Looser interior points save about one Newton iteration a
+    #: step, but on ill-conditioned paths they let the path drift along the ill-determined
+    #: direction: with 1e-4, the stored nearly planar 2R triple (condition number 2e8) lost
+    #: a real mechanism to "at infinity" (issue 14's notes). Leave it None unless the paths
+    #: are known to be well conditioned.
     mid_tol: float | None = None
 
 

@@ -244,27 +244,14 @@ def rotation_paths(q0, d0, q1, d1):
     with dq = q0 - q1, dd = d0 - d1, n_j = q_j . q_j and M_ab(q) = q^T T_ab q, so that
     the numerator of R_1j is q1^T T q1 + 2 s q1^T T dq + s^2 dq^T T dq (T symmetric) and
     its denominator n_j(s) = q1.q1 + 2 s q1.dq + s^2 dq.dq; d_1j has denominator 1.
-    The same parameters as :class:`RotationFamilyPath` from (λ q0, d0) (the parameter
-    vector is laid out as in :func:`family_point`).
-
-    The start quaternions' sign is free: R(-q) = R(q), so the start member is the same
-    for either sign, but the path between is not. Each target and displacement j takes
-    the sign λ_j = ±1 that makes Re(λ_j q0_j . q1_j) >= 0: the quaternion then moves
-    towards q1 rather than towards -q1 (the same rotation, on the far side). On random
-    pose triples this takes the median number of tracker steps per path from 24 to 19
-    (issue 14). (A complex phase λ_j = |c| / c, which makes the product real, saves as
-    many steps on random triples but sends three of ten nearly planar triples of
-    ``tests/conftest.py``'s family to the fallback; the sign sends none.)
-    """
+    The same parameters as :class:`RotationFamilyPath` (the parameter vector is laid out
+    as in :func:`family_point`)."""
     from ..homotopy.parameter import RationalPaths
 
     q1 = np.asarray(q1, dtype=complex)
     d1 = np.asarray(d1, dtype=complex)
     B = q1.shape[0]
-    q0 = np.asarray(q0, dtype=complex)
-    c = np.sum(q0[None] * q1, axis=-1)  # (B, 2)
-    lam = np.where(np.real(c) < 0.0, -1.0, 1.0)  # (B, 2)
-    dq = lam[:, :, None] * q0[None] - q1  # (B, 2, 4)
+    dq = np.asarray(q0, dtype=complex)[None] - q1  # (B, 2, 4)
     dd = np.asarray(d0, dtype=complex)[None] - d1
     num = np.zeros((B, 3, 24), dtype=complex)
     den = np.zeros((B, 3, 3), dtype=complex)  # (path, power of s, denominator: 1, n_2, n_3)

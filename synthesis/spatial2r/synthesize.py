@@ -334,10 +334,10 @@ def synthesize_batch(
     ``near``: a pose triple the triples lie close to (a sweep's nominal poses). The paths
     then start from a complex member of the family next to it (:func:`near_start`,
     solved once from the stored member) instead of from the stored member, so they are
-    short: on the bundled sweep's samples 9 tracker steps a path instead of 31, half the
-    time a solve. The answers are the same solutions (every endpoint is refined by
-    Newton's method in double-double before it is reported: on 2048 sweep samples the
-    mechanisms came out equal to the last bit), the fallback is the same; only the path
+    short: on 1024 samples of the bundled sweep a median of 4 tracker steps a path instead
+    of 16.5, 1.4 ms a solve instead of 2.4. The answers are the same solutions (every
+    endpoint is refined by Newton's method in double-double before it is reported: on 2048
+    sweep samples the mechanisms came out equal to the last bit), the fallback is the same; only the path
     statistics (steps, and which path reached which orbit) differ from :func:`synthesize`.
     """
     t0 = time.perf_counter()
@@ -685,7 +685,7 @@ def _parameter_solve_batch(system, params: np.ndarray, seed: int, options: Solve
 
 
 #: the relative size of the complex perturbation that makes a near start member generic
-NEAR_START_EPS = 0.1
+NEAR_START_EPS = 0.05
 
 
 def near_start(poses, *, seed: int = 0, length_scale: float | None = None, options: SolveOptions = SolveOptions(),
