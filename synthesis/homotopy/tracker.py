@@ -55,13 +55,6 @@ class TrackerOptions:
     max_step: float = 0.5
     min_step: float = 1e-12
     max_steps: int = 2000
-    #: Newton's tolerance at the steps that do not land on the end of the run (None: ``tol``,
-    #: the default everywhere). Looser interior points save about one Newton iteration a
-    #: step, but on ill-conditioned paths they let the path drift along the ill-determined
-    #: direction: with 1e-4, the stored nearly planar 2R triple (condition number 2e8) lost
-    #: a real mechanism to "at infinity" (issue 14's notes). Leave it None unless the paths
-    #: are known to be well conditioned.
-    mid_tol: float | None = None
 
 
 class LogRadial:
@@ -204,7 +197,7 @@ def newton(hom, X, s, tol, max_iter, ds=None, kappa=None):
                 good = ok & (prev[live] > 0) & np.isfinite(prev[live])
                 kappa[live[good]] = dn[good] / prev[live][good] ** 2
         prev[live] = dn
-        done = ok & (left < (tol if np.ndim(tol) == 0 else tol[live])) & contracting
+        done = ok & (left < tol) & contracting
         if want_v:
             v[live[done]] = vk[done]
         conv[live[done]] = True
@@ -231,8 +224,7 @@ def advance(hom, pm, X, tau, v, step, tau_target, r, o: TrackerOptions, kappa=No
     k4, o4 = velocity(hom, X + hh * k3, tn, r, pm)
     okp = o2 & o3 & o4
     Xp = np.where(okp[:, None], X + hh / 6.0 * (v + 2.0 * k2 + 2.0 * k3 + k4), X)
-    tol = o.tol if o.mid_tol is None else np.where(last, o.tol, o.mid_tol)
-    Xc, conv, iters, first, vn = newton(hom, Xp, pm.s(tn, r), tol, o.max_newton, pm.ds(tn, r), kappa)
+    Xc, conv, iters, first, vn = newton(hom, Xp, pm.s(tn, r), o.tol, o.max_newton, pm.ds(tn, r), kappa)
     accept = okp & conv & (first <= o.max_first_correction) & np.all(np.isfinite(Xc), axis=1)
     err = np.where(np.isfinite(first), first, 1e300)
     factor = np.clip(0.9 * (o.target_error / np.maximum(err, 1e-300)) ** 0.2, 0.25, 4.0)

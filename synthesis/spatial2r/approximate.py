@@ -64,7 +64,7 @@ from ..errors import InputError, PoseError, SynthesisError
 from ..poses import TOLERANCE_KEYS, ZERO_WIDTH_TOL, Pose, as_poses, pose_offsets
 from .degenerate import rotation_angle
 from .mechanism import Mechanism, _perpendicular, _wrap
-from .synthesize import SynthesizedMechanism, SynthesisResult, _frame
+from .synthesize import SynthesizedMechanism, SynthesisResult, _frame, contract_keys
 
 #: Subsets solved by default when not every one is (C(n, 3) above it).
 DEFAULT_SUBSETS = 6
@@ -473,13 +473,7 @@ class ApproximateResult:
     def as_dict(self) -> dict:
         """The CLI's JSON contract (DESIGN.md) for n poses: its keys, and the fit's."""
         return {
-            "poses": [p.matrix.tolist() for p in self.poses],
-            "projection_deviation": self.projection_deviation,
-            "mechanisms": [m.as_dict() for m in self.mechanisms],
-            "paths": self.paths,
-            "real_solutions": self.real_solutions,
-            "length_scale_mm": self.length_scale,
-            "notes": list(self.notes),
+            **contract_keys(self),
             "fit": {
                 "n_poses": len(self.poses),
                 "rotation_length_mm": self.rotation_length,

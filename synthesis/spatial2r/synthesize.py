@@ -207,13 +207,7 @@ class SynthesisResult:
     def as_dict(self) -> dict:
         """The CLI's JSON contract (DESIGN.md)."""
         return {
-            "poses": [p.matrix.tolist() for p in self.poses],
-            "projection_deviation": self.projection_deviation,
-            "mechanisms": [m.as_dict() for m in self.mechanisms],
-            "paths": self.paths,
-            "real_solutions": self.real_solutions,
-            "length_scale_mm": self.length_scale,
-            "notes": list(self.notes),
+            **contract_keys(self),
             "solver": {
                 "method": self.method,
                 "fell_back_to_full_solve": self.fell_back,
@@ -226,6 +220,21 @@ class SynthesisResult:
             },
             "elapsed_s": self.elapsed_s,
         }
+
+
+def contract_keys(result) -> dict:
+    """The keys of DESIGN.md's ``synthesis solve --json`` contract that every synthesis
+    result carries, the exact one (:class:`SynthesisResult`) and the n-pose fit
+    (:class:`~synthesis.spatial2r.approximate.ApproximateResult`) alike."""
+    return {
+        "poses": [p.matrix.tolist() for p in result.poses],
+        "projection_deviation": result.projection_deviation,
+        "mechanisms": [m.as_dict() for m in result.mechanisms],
+        "paths": result.paths,
+        "real_solutions": result.real_solutions,
+        "length_scale_mm": result.length_scale,
+        "notes": list(result.notes),
+    }
 
 
 def _frame(poses: Sequence[Pose], length_scale: float | None) -> tuple[np.ndarray, float]:

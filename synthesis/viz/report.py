@@ -89,16 +89,41 @@ def _table(head: Iterable[str], rows: Iterable[Iterable[str]]) -> str:
     return "\n".join(out)
 
 
-def _figures(fig_files: dict[str, list[str]]) -> str:
+def _figures(fig_files: dict[str, list[str]], captions: dict | None = None, links: bool = True) -> str:
+    """The figures as <figure>s: the PNG shown, the caption from ``captions`` (default
+    this report's), and with ``links`` a link to each other format (SVG)."""
+    captions = FIGURE_CAPTIONS if captions is None else captions
     out = []
     for stem, names in fig_files.items():
         png = next((n for n in names if n.endswith(".png")), None)
-        others = [n for n in names if n != png]
-        cap = FIGURE_CAPTIONS.get(stem, stem)
-        links = " ".join(f'<a href="{_e(n)}">{_e(n.rsplit(".", 1)[-1].upper())}</a>' for n in others)
+        cap = captions.get(stem, stem)
         img = f'<img src="{_e(png)}" alt="{_e(stem)}">' if png else "(no PNG written)"
-        out.append(f'<figure id="fig-{_e(stem)}">{img}<figcaption>{_e(cap)} {links}</figcaption></figure>')
+        if links:
+            others = " ".join(f'<a href="{_e(n)}">{_e(n.rsplit(".", 1)[-1].upper())}</a>' for n in names if n != png)
+            cap_html = f"{_e(cap)} {others}"
+        else:
+            cap_html = _e(cap)
+        out.append(f'<figure id="fig-{_e(stem)}">{img}<figcaption>{cap_html}</figcaption></figure>')
     return "\n".join(out)
+
+
+def _notes_and_files(doc: dict, reqs: list[dict]) -> list[str]:
+    """The report's closing parts: section 7 (failed requirements, waived ones marked, and
+    the run's notes) when there is anything to say, the list of files, the end of the page."""
+    parts = []
+    notes = doc.get("notes", [])
+    fails = [r for r in reqs if not r["pass"]]
+    if fails or notes:
+        parts.append("<h2>7. Notes</h2><ul>")
+        for r in fails:
+            parts.append(f"<li>{_e(r['name'])} fails ({_num(r['value'], 3)} {_e(r['unit'])}, bound {_e(r['bound'])})"
+                         + (", waived in the design file" if r.get("waived") else "") + ".</li>")
+        parts += [f"<li>{_e(n)}</li>" for n in notes]
+        parts.append("</ul>")
+    parts.append("<h2>Files</h2><ul>" + "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>'
+                                                  for f in doc.get("files", [])) + "</ul>")
+    parts.append("</body></html>")
+    return parts
 
 
 def report_html(doc: dict, fig_files: dict[str, list[str]]) -> str:
@@ -236,18 +261,7 @@ def report_html(doc: dict, fig_files: dict[str, list[str]]) -> str:
                 f"{_e(r['quantity'])}: paper {_num(r['paper'])}, ours {_num(r['ours'])}" for r in no) + ".</p>")
     else:
         parts.append("<p>No comparison asked (<code>compare_with</code> is not set).</p>")
-    notes = doc.get("notes", [])
-    fails = [r for r in reqs if not r["pass"]]
-    if fails or notes:
-        parts.append("<h2>7. Notes</h2><ul>")
-        for r in fails:
-            parts.append(f"<li>{_e(r['name'])} fails ({_num(r['value'], 3)} {_e(r['unit'])}, bound {_e(r['bound'])})"
-                         + (", waived in the design file" if r.get("waived") else "") + ".</li>")
-        parts += [f"<li>{_e(n)}</li>" for n in notes]
-        parts.append("</ul>")
-    parts.append("<h2>Files</h2><ul>" + "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>'
-                                                  for f in doc.get("files", [])) + "</ul>")
-    parts.append("</body></html>")
+    parts += _notes_and_files(doc, reqs)
     return "\n".join(parts) + "\n"
 
 

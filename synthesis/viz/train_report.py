@@ -9,7 +9,7 @@ is the paper's), the notes and the files. Every number comes from the document, 
 """
 from __future__ import annotations
 
-from .report import _CSS, _e, _flag, _num, _table
+from .report import _CSS, _e, _flag, _figures as _report_figures, _notes_and_files, _num, _table
 
 FIGURE_CAPTIONS = {
     "trajectory": "Relative trajectories of both tips (eqs. 18-19; arm I magenta) with the picking, pushing and "
@@ -21,16 +21,6 @@ FIGURE_CAPTIONS = {
     "targets": "The ten targets of seed 000 §2.4.2 as normalised margins (green: met).",
     "optimised_targets": "The optimised design's targets as normalised margins.",
 }
-
-
-def _figures(fig_files: dict[str, list[str]]) -> str:
-    out = []
-    for stem, names in fig_files.items():
-        png = next((n for n in names if n.endswith(".png")), None)
-        cap = FIGURE_CAPTIONS.get(stem, stem)
-        img = f'<img src="{_e(png)}" alt="{_e(stem)}">' if png else "(no PNG written)"
-        out.append(f'<figure id="fig-{_e(stem)}">{img}<figcaption>{_e(cap)}</figcaption></figure>')
-    return "\n".join(out)
 
 
 def _readings(rows: list[dict]) -> str:
@@ -91,7 +81,7 @@ def train_report_html(doc: dict, fig_files: dict[str, list[str]]) -> str:
     parts.append("<ul class=\"summary\">" + "".join(f"<li>{s}</li>" for s in summary) + "</ul>")
 
     parts.append("<h2>1. Figures</h2>")
-    parts.append(_figures(fig_files))
+    parts.append(_report_figures(fig_files, FIGURE_CAPTIONS, links=False))
 
     parts.append("<h2>2. Train and arm</h2>")
     de = doc.get("design", {})
@@ -171,18 +161,7 @@ def train_report_html(doc: dict, fig_files: dict[str, list[str]]) -> str:
                      f"{_num(opt.get('score'), 3)}, {opt.get('evaluations')} evaluations in "
                      f"{_num(opt.get('elapsed_s'), 1)} s; first design meeting everything after "
                      f"{opt.get('feasible_evaluations')} evaluations; written to optimised.toml.</p>")
-    notes = doc.get("notes", [])
-    fails = [r for r in reqs if not r["pass"]]
-    if fails or notes:
-        parts.append("<h2>7. Notes</h2><ul>")
-        for r in fails:
-            parts.append(f"<li>{_e(r['name'])} fails ({_num(r['value'], 3)} {_e(r['unit'])}, bound "
-                         f"{_e(r['bound'])}).</li>")
-        parts += [f"<li>{_e(n)}</li>" for n in notes]
-        parts.append("</ul>")
-    parts.append("<h2>Files</h2><ul>" + "".join(f'<li><a href="{_e(f)}">{_e(f)}</a></li>'
-                                                  for f in doc.get("files", [])) + "</ul>")
-    parts.append("</body></html>")
+    parts += _notes_and_files(doc, reqs)
     return "\n".join(parts) + "\n"
 
 
