@@ -58,21 +58,29 @@ PERPENDICULAR_TOL = 1e-7
 
 
 def rotation_matrices(u: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """R(u, θ) for a unit axis u (3,) and angles θ (...,) -> (..., 3, 3) (Rodrigues)."""
+    """R(u, θ) for a unit axis u (3,) and angles θ (...,) -> (..., 3, 3) (Rodrigues).
+    Axes (..., 3) broadcast against θ's shape: u (M, 1, 3) with θ (M, k) gives one axis
+    per row, (M, k, 3, 3)."""
     u = np.asarray(u, dtype=float)
     th = np.asarray(theta, dtype=float)
     c, s = np.cos(th)[..., None, None], np.sin(th)[..., None, None]
-    K = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
-    return c * np.eye(3) + s * K + (1.0 - c) * np.outer(u, u)
+    if u.ndim == 1:
+        K = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+    else:
+        z = np.zeros(u.shape[:-1])
+        K = np.stack([np.stack([z, -u[..., 2], u[..., 1]], -1), np.stack([u[..., 2], z, -u[..., 0]], -1),
+                      np.stack([-u[..., 1], u[..., 0], z], -1)], -2)
+    return c * np.eye(3) + s * K + (1.0 - c) * (u[..., :, None] * u[..., None, :])
 
 
 def screw_transforms(u: np.ndarray, point: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """Rot(u, c; θ): rotation by θ about the line through ``point`` along ``u`` -> (..., 4, 4)."""
+    """Rot(u, c; θ): rotation by θ about the line through ``point`` along ``u`` -> (..., 4, 4).
+    Axes and points (..., 3) broadcast as in :func:`rotation_matrices`."""
     R = rotation_matrices(u, theta)
     c = np.asarray(point, dtype=float)
     T = np.zeros(R.shape[:-2] + (4, 4))
     T[..., :3, :3] = R
-    T[..., :3, 3] = c - R @ c
+    T[..., :3, 3] = c - (R @ c if c.ndim == 1 else np.einsum("...ij,...j->...i", R, c))
     T[..., 3, 3] = 1.0
     return T
 
@@ -103,27 +111,6 @@ def _signed_angles(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray
     return np.arctan2(cross3(a, b) @ axis, b @ a)
 
 
-def _axis_rotations(u: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """R(u_m, θ_mk) for unit axes u (M, 3) and angles θ (M, k) -> (M, k, 3, 3) (Rodrigues,
-    the formula of :func:`rotation_matrices` with one axis per row)."""
-    c, s = np.cos(theta)[..., None, None], np.sin(theta)[..., None, None]
-    z = np.zeros(u.shape[0])
-    K = np.stack([np.stack([z, -u[:, 2], u[:, 1]], -1), np.stack([u[:, 2], z, -u[:, 0]], -1),
-                  np.stack([-u[:, 1], u[:, 0], z], -1)], -2)[:, None]
-    uu = (u[:, :, None] * u[:, None, :])[:, None]
-    return c * np.eye(3) + s * K + (1.0 - c) * uu
-
-
-def _axis_screws(u: np.ndarray, point: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """Rot(u_m, c_m; θ_mk) -> (M, k, 4, 4), as :func:`screw_transforms` per row."""
-    R = _axis_rotations(u, theta)
-    T = np.zeros(R.shape[:-2] + (4, 4))
-    T[..., :3, :3] = R
-    T[..., :3, 3] = point[:, None, :] - np.einsum("mkij,mj->mki", R, point)
-    T[..., 3, 3] = 1.0
-    return T
-
-
 def joint_angles_batch(mechanisms, T: np.ndarray) -> np.ndarray:
     """The joint angles (θ1, θ2) that carry pose 1 of each mechanism to each of its poses,
     with the forward-kinematics residual of reaching them: ``mechanisms`` M of them, ``T``
@@ -148,10 +135,10 @@ def joint_angles_batch(mechanisms, T: np.ndarray) -> np.ndarray:
         return np.arctan2(np.sum(cross3(a[:, None, :], b) * ax, axis=-1), np.sum(b * a[:, None, :], axis=-1))
 
     th1 = signed(W, Wj, F)
-    Rrest = _axis_rotations(F, -th1) @ R1j
+    Rrest = rotation_matrices(F[:, None, :], -th1) @ R1j
     u = np.array([_perpendicular(w) for w in W])
     th2 = signed(u, np.einsum("mkij,mj->mki", Rrest, u), W)
-    Tr = _axis_screws(F, B, th1) @ _axis_screws(W, P, th2) @ T1[:, None]
+    Tr = screw_transforms(F[:, None, :], B[:, None, :], th1) @ screw_transforms(W[:, None, :], P[:, None, :], th2) @ T1[:, None]
     pos = np.linalg.norm(Tr[..., :3, 3] - T[..., :3, 3], axis=-1)
     rot = np.max(np.abs(Tr[..., :3, :3] - T[..., :3, :3]), axis=(-2, -1))
     return np.stack([th1, th2, pos, rot], axis=-1)
