@@ -157,7 +157,7 @@ fail:
     return NULL;
 }
 
-#define LANES 4
+#define LANES 8
 typedef double v4 __attribute__((vector_size(8 * LANES)));
 typedef struct {
     v4 r, i;
@@ -199,43 +199,62 @@ static int get(PyObject *o, Buf *b, Py_ssize_t itemsize, int writable, const cha
     return 0;
 }
 
+/* lane masks (all ones / all zeros per lane) and selection, bit for bit */
+typedef long long vi __attribute__((vector_size(8 * LANES)));
+static inline __attribute__((always_inline)) v4 v_sel(vi m, v4 a, v4 b) { return (v4)(((vi)a & m) | ((vi)b & ~m)); }
+static inline __attribute__((always_inline)) cv cv_sel(vi m, cv a, cv b) { return (cv){v_sel(m, a.r, b.r), v_sel(m, a.i, b.i)}; }
+static inline __attribute__((always_inline)) v4 v_abs(v4 a) { return (v4)((vi)a & ((vi){0} + 0x7fffffffffffffffLL)); }
+
+/* 1 / z on every lane, the operations of GCC's inline complex division under
+ * -fcx-fortran-rules (Smith's method, tree-complex.cc expand_complex_div_wide) for the
+ * numerator 1 + 0i, so the same bits as the C expression 1.0 / z */
+static inline __attribute__((always_inline)) cv cv_recip(cv z) {
+    const v4 zero = {0.0}, one = zero + 1.0;
+    vi t = v_abs(z.r) < v_abs(z.i);
+    v4 ra = z.r / z.i, da = z.r * ra + z.i; /* |re| < |im| */
+    v4 rb = z.i / z.r, db = z.i * rb + z.r;
+    v4 tr = v_sel(t, (ra + zero) / da, (zero * rb + one) / db);
+    v4 ti = v_sel(t, (zero * ra - one) / da, (zero - rb) / db);
+    return (cv){tr, ti};
+}
+
 /* Gaussian elimination with partial pivoting (largest |re| + |im|, the first such row, as LAPACK's
  * izamax) on every lane at once: A (n x n) y = B (n x k), row-major, lanes elementwise; each lane
- * swaps its own rows. ok[l] is cleared where a pivot is zero or not finite. */
+ * swaps its own rows (by selection: a row that no lane takes as its pivot is not touched). ok[l]
+ * is cleared where a pivot is zero or not finite. Columns left of the pivot are not swapped:
+ * they are never read again. */
 static inline __attribute__((always_inline)) void lu_solve_lanes(cv *A, cv *B, Py_ssize_t n, Py_ssize_t k, int *ok) {
+    cv invs[64];
     for (Py_ssize_t j = 0; j < n; j++) {
-        cv inv;
-        for (int l = 0; l < LANES; l++) {
-            Py_ssize_t piv = j;
-            double best = fabs(A[j * n + j].r[l]) + fabs(A[j * n + j].i[l]);
-            for (Py_ssize_t i = j + 1; i < n; i++) {
-                double v = fabs(A[i * n + j].r[l]) + fabs(A[i * n + j].i[l]);
-                if (v > best) {
-                    best = v;
-                    piv = i;
-                }
-            }
-            if (!(best > 0.0) || !isfinite(best)) ok[l] = 0;
-            if (piv != j) {
-                for (Py_ssize_t c = 0; c < n; c++) {
-                    double tr = A[j * n + c].r[l], ti = A[j * n + c].i[l];
-                    A[j * n + c].r[l] = A[piv * n + c].r[l];
-                    A[j * n + c].i[l] = A[piv * n + c].i[l];
-                    A[piv * n + c].r[l] = tr;
-                    A[piv * n + c].i[l] = ti;
-                }
-                for (Py_ssize_t c = 0; c < k; c++) {
-                    double tr = B[j * k + c].r[l], ti = B[j * k + c].i[l];
-                    B[j * k + c].r[l] = B[piv * k + c].r[l];
-                    B[j * k + c].i[l] = B[piv * k + c].i[l];
-                    B[piv * k + c].r[l] = tr;
-                    B[piv * k + c].i[l] = ti;
-                }
-            }
-            cplx z = 1.0 / (A[j * n + j].r[l] + I * A[j * n + j].i[l]);
-            inv.r[l] = creal(z);
-            inv.i[l] = cimag(z);
+        v4 best = v_abs(A[j * n + j].r) + v_abs(A[j * n + j].i);
+        vi piv = (vi){0} + (long long)j;
+        for (Py_ssize_t i = j + 1; i < n; i++) {
+            v4 m = v_abs(A[i * n + j].r) + v_abs(A[i * n + j].i);
+            vi gt = m > best;
+            best = v_sel(gt, m, best);
+            piv = (piv & ~gt) | (((vi){0} + (long long)i) & gt);
         }
+        vi good = (best > 0.0) & (best <= 1.7976931348623157e308);
+        unsigned long long rows = 0;
+        for (int l = 0; l < LANES; l++) {
+            if (!good[l]) ok[l] = 0;
+            if (piv[l] != j) rows |= 1ULL << piv[l];
+        }
+        for (Py_ssize_t i = j + 1; rows && i < n; i++) {
+            if (!(rows >> i & 1)) continue;
+            vi m = piv == (vi){0} + (long long)i;
+            for (Py_ssize_t c = j; c < n; c++) {
+                cv a = A[j * n + c], b = A[i * n + c];
+                A[j * n + c] = cv_sel(m, b, a);
+                A[i * n + c] = cv_sel(m, a, b);
+            }
+            for (Py_ssize_t c = 0; c < k; c++) {
+                cv a = B[j * k + c], b = B[i * k + c];
+                B[j * k + c] = cv_sel(m, b, a);
+                B[i * k + c] = cv_sel(m, a, b);
+            }
+        }
+        cv inv = invs[j] = cv_recip(A[j * n + j]);
         for (Py_ssize_t i = j + 1; i < n; i++) {
             cv f = cv_mul(A[i * n + j], inv);
             for (Py_ssize_t c = j + 1; c < n; c++) A[i * n + c] = cv_sub(A[i * n + c], cv_mul(f, A[j * n + c]));
@@ -243,16 +262,10 @@ static inline __attribute__((always_inline)) void lu_solve_lanes(cv *A, cv *B, P
         }
     }
     for (Py_ssize_t j = n - 1; j >= 0; j--) {
-        cv inv;
-        for (int l = 0; l < LANES; l++) {
-            cplx z = 1.0 / (A[j * n + j].r[l] + I * A[j * n + j].i[l]);
-            inv.r[l] = creal(z);
-            inv.i[l] = cimag(z);
-        }
         for (Py_ssize_t c = 0; c < k; c++) {
             cv acc = B[j * k + c];
             for (Py_ssize_t i = j + 1; i < n; i++) acc = cv_sub(acc, cv_mul(A[j * n + i], B[i * k + c]));
-            B[j * k + c] = cv_mul(acc, inv);
+            B[j * k + c] = cv_mul(acc, invs[j]);
         }
     }
 }
@@ -260,7 +273,7 @@ static inline __attribute__((always_inline)) void lu_solve_lanes(cv *A, cv *B, P
 /* the rows of solve(); compiled twice (AVX2 where the processor has it, and the baseline): the
  * arithmetic is elementwise IEEE double either way, without fused multiply-adds, so both give
  * the same bits */
-__attribute__((target_clones("avx2", "default"))) static void solve_rows(
+__attribute__((target_clones("avx512f", "avx2", "default"))) static void solve_rows(
     const Plan *P, Py_ssize_t N, const cplx *X, const cplx *S, const cplx *DS, const int64_t *mem, const cplx *PN,
     const cplx *PD, cplx *DX, cplx *V, unsigned char *OK, Py_ssize_t nB_num, Py_ssize_t nB_den, int newton,
     int want_v, cv *work) {
