@@ -147,6 +147,53 @@ def test_compiled_kernel_agrees_with_the_numpy_formulas(monkeypatch):
                 assert np.allclose(getattr(u, name), getattr(v, name), rtol=0, atol=1e-7)
 
 
+def _straight_paths(n_triples, seed):
+    """The homotopy and the start points of the direct parameter paths of n random triples
+    (as synthesize_batch builds them)."""
+    from synthesis.homotopy.parameter import BatchParameterHomotopy, _homogeneous_start, _random_patches
+    from synthesis.homotopy.solve import _resolve_groups
+    from synthesis.spatial2r.precomputed import load_start, rotation_paths
+    from synthesis.spatial2r.synthesize import GROUPS, _prepare, displacement_quaternions, two_r_system
+
+    S = two_r_system()
+    st = load_start()
+    x0 = st.solutions[st.representatives]
+    qd = [displacement_quaternions(_prepare(p, None).params) for _, p in _triples(n_triples, seed)]
+    paths = rotation_paths(st.q0, st.d0, np.array([q for q, _ in qd]), np.array([d for _, d in qd]))
+    gidx = _resolve_groups(S, GROUPS)
+    patches = _random_patches(gidx, S.n_variables, 0)
+    member = np.repeat(np.arange(n_triples), len(x0))
+    hom = BatchParameterHomotopy(S.homogenize(gidx), patches, paths, member)
+    return hom, np.tile(_homogeneous_start(x0, gidx, patches, S.n_variables), (n_triples, 1))
+
+
+@pytest.mark.skipif(not kernels.available(), reason="the compiled kernel is not built")
+def test_compiled_tracker_follows_the_numpy_tracker():
+    """The whole tracker in C (BatchParameterHomotopy.track_linear) against tracker.py's loop
+    on the same 240 paths: the same steps and rejections path by path, the same end points
+    to rounding; and a path's result does not depend on its neighbours (lanes of 8 paths,
+    refilled as paths end: a subset of rows, in another order, gives the same bits)."""
+    from synthesis.homotopy.tracker import DONE, Linear, TrackerOptions, track
+
+    hom, X0 = _straight_paths(40, seed=77)
+    N = X0.shape[0]
+    o = TrackerOptions()
+    c = track(hom, X0, np.zeros(N), np.ones(N), Linear, None, o)
+    plain = type(hom).track_linear
+    try:
+        type(hom).track_linear = lambda self, *args: False
+        p = track(hom, X0, np.zeros(N), np.ones(N), Linear, None, o)
+    finally:
+        type(hom).track_linear = plain
+    assert np.all(c["status"] == DONE) and np.all(p["status"] == DONE)
+    assert np.array_equal(c["steps"], p["steps"]) and np.array_equal(c["rejected"], p["rejected"])
+    scale = 1.0 + np.max(np.abs(p["X"]), axis=1)
+    assert np.max(np.max(np.abs(c["X"] - p["X"]), axis=1) / scale) < 1e-12
+    rows = np.array([N - 1, 3, 17, 100, 5])  # fewer rows than a lane group, out of order
+    sub = track(hom.subset(rows), X0[rows], np.zeros(5), np.ones(5), Linear, None, o)
+    assert np.array_equal(sub["X"], c["X"][rows]) and np.array_equal(sub["steps"], c["steps"][rows])
+
+
 def test_sweep_rows_do_not_depend_on_the_chunks():
     from synthesis.sweep import SweepSpec, auto_chunk_size, sweep
 

@@ -18,6 +18,13 @@
  * arithmetic (no fast-math), so the results are those of the same formulas in numpy up
  * to the order of summation.
  *
+ * track() runs the whole tracker of synthesis/homotopy/tracker.py (track, advance, newton) on
+ * that evaluation for paths along s = 1 - tau: groups of LANES paths step together, each with
+ * its own step size, a lane taking the next path when its own ends; the coefficients of a
+ * stage are shared by its solves (k2 and k3 at s(tau + h/2); k4 and Newton at s(tau + h)).
+ * The same formulas as the Python loop, rounded slightly differently (|z| as sqrt(re^2 + im^2),
+ * real scalings without the complex product's zero terms).
+ *
  * The interface is the buffer protocol only (no numpy headers): C-contiguous arrays of
  * int64, float64 and complex128, checked by item size.
  */
@@ -270,21 +277,183 @@ static inline __attribute__((always_inline)) void lu_solve_lanes(cv *A, cv *B, P
     }
 }
 
-/* the rows of solve(); compiled twice (AVX2 where the processor has it, and the baseline): the
- * arithmetic is elementwise IEEE double either way, without fused multiply-adds, so both give
- * the same bits */
+/* the workspace of one group of lanes */
+typedef struct {
+    cv *p, *dp, *den, *dden, *Mp, *dMp, *cf, *dcf, *Mx, *H, *Hs, *J, *A, *Bm;
+} Work;
+
+static size_t work_words(const Plan *P) {
+    return (size_t)(2 * P->n_p + 2 * P->p_groups + 2 * P->n_pmono + 2 * P->n_out + P->n_xmono + 2 * P->n_eq +
+                    P->n_eq * P->nx + P->n_eq * P->n + 2 * P->n);
+}
+
+static Work work_split(const Plan *P, cv *w) {
+    Work W;
+    W.p = w;
+    W.dp = W.p + P->n_p;
+    W.den = W.dp + P->n_p;
+    W.dden = W.den + P->p_groups;
+    W.Mp = W.dden + P->p_groups;
+    W.dMp = W.Mp + P->n_pmono;
+    W.cf = W.dMp + P->n_pmono;
+    W.dcf = W.cf + P->n_out;
+    W.Mx = W.dcf + P->n_out;
+    W.H = W.Mx + P->n_xmono;
+    W.Hs = W.H + P->n_eq;
+    W.J = W.Hs + P->n_eq;
+    W.A = W.J + P->n_eq * P->nx;
+    W.Bm = W.A + P->n_eq * P->n;
+    return W;
+}
+
+/* The coefficients c(p(s)) and dc/ds of every lane (lane l: parameter position s[l] on the path
+ * of its instance, numerators pn[l], denominators pd[l]) into W->cf, W->dcf. */
+static inline __attribute__((always_inline)) void coefficients_lanes(const Plan *P, cv s, const cplx *const *pn,
+                                                                     const cplx *const *pd, Work *W) {
+    const Py_ssize_t np_ = P->n_p;
+    cv *p = W->p, *dp = W->dp, *den = W->den, *dden = W->dden, *Mp = W->Mp, *dMp = W->dMp, *cf = W->cf, *dcf = W->dcf;
+    /* denominators and parameters along the path (Horner, derivative alongside) */
+    for (Py_ssize_t g = 0; g < P->p_groups; g++) {
+        cv val = cv_gather(pd, P->d_deg * P->p_groups + g), der = cv_zero();
+        for (Py_ssize_t j = P->d_deg - 1; j >= 0; j--) {
+            der = cv_add(cv_mul(der, s), val);
+            val = cv_add(cv_mul(val, s), cv_gather(pd, j * P->p_groups + g));
+        }
+        den[g] = val;
+        dden[g] = der;
+    }
+    cv inv[8];
+    for (Py_ssize_t g = 0; g < P->p_groups && g < 8; g++) { /* 1 / D per lane: C complex division */
+        for (int l = 0; l < LANES; l++) {
+            cplx z = 1.0 / (den[g].r[l] + I * den[g].i[l]);
+            inv[g].r[l] = creal(z);
+            inv[g].i[l] = cimag(z);
+        }
+    }
+    for (Py_ssize_t i = 0; i < np_; i++) {
+        cv val = cv_gather(pn, P->p_deg * np_ + i), der = cv_zero();
+        for (Py_ssize_t j = P->p_deg - 1; j >= 0; j--) {
+            der = cv_add(cv_mul(der, s), val);
+            val = cv_add(cv_mul(val, s), cv_gather(pn, j * np_ + i));
+        }
+        int64_t g = P->p_uses[i];
+        p[i] = cv_mul(val, inv[g]);
+        dp[i] = cv_mul(cv_sub(der, cv_mul(cv_mul(val, dden[g]), inv[g])), inv[g]);
+    }
+    /* coefficients: monomials of p, then sums of integer multiples */
+    Mp[0] = cv_one();
+    dMp[0] = cv_zero();
+    for (Py_ssize_t l = 0; l < P->n_plev; l++) {
+        int64_t id = P->pl_idx[l], pa = P->pl_parent[l], v = P->pl_var[l];
+        if (pa == 0) { /* 1 * p, 0 * p + 1 * dp: exactly p and dp */
+            Mp[id] = p[v];
+            dMp[id] = dp[v];
+            continue;
+        }
+        dMp[id] = cv_add(cv_mul(dMp[pa], p[v]), cv_mul(Mp[pa], dp[v]));
+        Mp[id] = cv_mul(Mp[pa], p[v]);
+    }
+    if (P->n_present < P->n_out) /* outputs without terms are zero */
+        for (Py_ssize_t o = 0; o < P->n_out; o++) cf[o] = dcf[o] = cv_zero();
+    for (Py_ssize_t g = 0; g < P->n_present; g++) {
+        Py_ssize_t a = P->t_starts[g], b = (g + 1 < P->n_present) ? P->t_starts[g + 1] : P->n_tc;
+        cv acc = cv_zero(), dacc = cv_zero();
+        for (Py_ssize_t t = a; t < b; t++) {
+            acc = cv_add(acc, cv_scale(Mp[P->t_mono[t]], P->t_coef[t]));
+            dacc = cv_add(dacc, cv_scale(dMp[P->t_mono[t]], P->t_coef[t]));
+        }
+        cf[P->t_present[g]] = acc;
+        dcf[P->t_present[g]] = dacc;
+    }
+}
+
+/* With the coefficients W->cf, W->dcf of every lane: H, H_s and A = dH/dX Q at the points Xv
+ * (nx coordinates, lanes elementwise), and the solve of A y = b, b = -H (newton) and/or
+ * b = -H_s ds; dxv = Q y of the first right-hand side with newton, vvv = Q y of the
+ * velocity's. ok[l] on entry: lane l is to be computed; on return: and its pivots and
+ * solution are finite. */
+static inline __attribute__((always_inline)) void linearized_lanes(const Plan *P, Work *W, const cv *Xv, cv dsv,
+                                                                   int newton, int want_v, int *ok, cv *dxv, cv *vvv) {
+    const Py_ssize_t nx = P->nx, n = P->n, ne = P->n_eq;
+    const int need_h = newton, need_t = (!newton) || want_v;
+    const Py_ssize_t k = (newton && want_v) ? 2 : 1;
+    const cv *cf = W->cf, *dcf = W->dcf;
+    cv *Mx = W->Mx, *H = W->H, *Hs = W->Hs, *J = W->J, *A = W->A, *Bm = W->Bm;
+    /* monomials of X, H, H_s, the Jacobian */
+    Mx[0] = cv_one();
+    for (Py_ssize_t l = 0; l < P->n_xlev; l++) {
+        int64_t v = P->xl_var[l];
+        Mx[P->xl_idx[l]] = (P->xl_parent[l] == 0) ? Xv[v] : cv_mul(Mx[P->xl_parent[l]], Xv[v]);
+    }
+    for (Py_ssize_t e = 0; e < ne; e++) {
+        Py_ssize_t a = P->eq_starts[e], b = (e + 1 < ne) ? P->eq_starts[e + 1] : P->n_terms;
+        cv h = cv_zero(), hs = cv_zero();
+        for (Py_ssize_t t = a; t < b; t++) {
+            cv mx = Mx[P->term_mono[t]];
+            if (need_h) h = cv_add(h, cv_mul(cf[P->term_coef[t]], mx));
+            if (need_t) hs = cv_add(hs, cv_mul(dcf[P->term_coef[t]], mx));
+        }
+        H[e] = h;
+        Hs[e] = hs;
+    }
+    for (Py_ssize_t q = 0; q < ne * nx; q++) J[q] = cv_zero();
+    for (Py_ssize_t g = 0; g < P->n_dgroups; g++) {
+        Py_ssize_t a = P->d_starts[g], b = (g + 1 < P->n_dgroups) ? P->d_starts[g + 1] : P->n_d;
+        cv acc = cv_zero();
+        for (Py_ssize_t t = a; t < b; t++)
+            acc = cv_add(acc, cv_mul(cv_scale(cf[P->d_coef[t]], P->d_factor[t]), Mx[P->d_mono[t]]));
+        J[P->d_targets[g]] = acc;
+    }
+    /* A = J Q */
+    for (Py_ssize_t q = 0; q < ne * n; q++) A[q] = cv_zero();
+    for (Py_ssize_t q = 0; q < P->n_q; q++) {
+        int64_t rw = P->q_row[q], col = P->q_col[q];
+        cv qv = cv_zero();
+        for (int l = 0; l < LANES; l++) {
+            qv.r[l] = creal(P->q_val[q]);
+            qv.i[l] = cimag(P->q_val[q]);
+        }
+        for (Py_ssize_t e = 0; e < ne; e++) A[e * n + col] = cv_add(A[e * n + col], cv_mul(J[e * nx + rw], qv));
+    }
+    /* right-hand sides, Gaussian elimination (each lane its own pivots), dX = Q y */
+    for (Py_ssize_t e = 0; e < ne; e++) {
+        if (newton) {
+            Bm[e * k] = cv_sub(cv_zero(), H[e]);
+            if (want_v) Bm[e * k + 1] = cv_mul(cv_sub(cv_zero(), Hs[e]), dsv);
+        } else {
+            Bm[e * k] = cv_mul(cv_sub(cv_zero(), Hs[e]), dsv);
+        }
+    }
+    lu_solve_lanes(A, Bm, n, k, ok);
+    for (Py_ssize_t j = 0; j < nx; j++) dxv[j] = vvv[j] = cv_zero();
+    for (Py_ssize_t q = 0; q < P->n_q; q++) {
+        int64_t rw = P->q_row[q], col = P->q_col[q];
+        cv qv = cv_zero();
+        for (int l = 0; l < LANES; l++) {
+            qv.r[l] = creal(P->q_val[q]);
+            qv.i[l] = cimag(P->q_val[q]);
+        }
+        if (newton) {
+            dxv[rw] = cv_add(dxv[rw], cv_mul(qv, Bm[col * k]));
+            if (want_v) vvv[rw] = cv_add(vvv[rw], cv_mul(qv, Bm[col * k + 1]));
+        } else {
+            vvv[rw] = cv_add(vvv[rw], cv_mul(qv, Bm[col * k]));
+        }
+    }
+    for (int l = 0; l < LANES; l++)
+        for (Py_ssize_t q = 0; ok[l] && q < n * k; q++) ok[l] = isfinite(Bm[q].r[l]) && isfinite(Bm[q].i[l]);
+}
+
+/* the rows of solve(); compiled for AVX-512, AVX2 and the baseline (dispatched on the processor):
+ * the arithmetic is elementwise IEEE double in every version, without fused multiply-adds, so
+ * all give the same bits */
 __attribute__((target_clones("avx512f", "avx2", "default"))) static void solve_rows(
     const Plan *P, Py_ssize_t N, const cplx *X, const cplx *S, const cplx *DS, const int64_t *mem, const cplx *PN,
     const cplx *PD, cplx *DX, cplx *V, unsigned char *OK, Py_ssize_t nB_num, Py_ssize_t nB_den, int newton,
     int want_v, cv *work) {
-    const Py_ssize_t nx = P->nx, n = P->n, ne = P->n_eq, np_ = P->n_p;
+    const Py_ssize_t nx = P->nx, np_ = P->n_p;
     const Py_ssize_t pstride = (P->p_deg + 1) * np_, dstride = (P->d_deg + 1) * P->p_groups;
-    const int need_h = newton, need_t = (!newton) || want_v;
-    const Py_ssize_t k = (newton && want_v) ? 2 : 1;
-    cv *p = work, *dp = p + np_, *den = dp + np_, *dden = den + P->p_groups;
-    cv *Mp = dden + P->p_groups, *dMp = Mp + P->n_pmono, *cf = dMp + P->n_pmono, *dcf = cf + P->n_out;
-    cv *Mx = dcf + P->n_out, *H = Mx + P->n_xmono, *Hs = H + ne, *J = Hs + ne, *A = J + ne * nx;
-    cv *Bm = A + ne * n;
+    Work W = work_split(P, work);
     for (Py_ssize_t r0 = 0; r0 < N; r0 += LANES) {
         Py_ssize_t row[LANES];
         int valid[LANES];
@@ -299,143 +468,26 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) static void solve_r
             pn[l] = PN + m * pstride;
             pd[l] = PD + m * dstride;
         }
-        cv s = cv_zero();
+        cv s = cv_zero(), dsv = cv_zero();
         for (int l = 0; l < LANES; l++) {
             s.r[l] = creal(S[row[l]]);
             s.i[l] = cimag(S[row[l]]);
+            dsv.r[l] = creal(DS[row[l]]);
+            dsv.i[l] = cimag(DS[row[l]]);
         }
-        /* denominators and parameters along the path (Horner, derivative alongside) */
-        for (Py_ssize_t g = 0; g < P->p_groups; g++) {
-            cv val = cv_gather(pd, P->d_deg * P->p_groups + g), der = cv_zero();
-            for (Py_ssize_t j = P->d_deg - 1; j >= 0; j--) {
-                der = cv_add(cv_mul(der, s), val);
-                val = cv_add(cv_mul(val, s), cv_gather(pd, j * P->p_groups + g));
-            }
-            den[g] = val;
-            dden[g] = der;
-        }
-        cv inv[8];
-        for (Py_ssize_t g = 0; g < P->p_groups && g < 8; g++) { /* 1 / D per lane: C complex division */
-            for (int l = 0; l < LANES; l++) {
-                cplx z = 1.0 / (den[g].r[l] + I * den[g].i[l]);
-                inv[g].r[l] = creal(z);
-                inv[g].i[l] = cimag(z);
-            }
-        }
-        for (Py_ssize_t i = 0; i < np_; i++) {
-            cv val = cv_gather(pn, P->p_deg * np_ + i), der = cv_zero();
-            for (Py_ssize_t j = P->p_deg - 1; j >= 0; j--) {
-                der = cv_add(cv_mul(der, s), val);
-                val = cv_add(cv_mul(val, s), cv_gather(pn, j * np_ + i));
-            }
-            int64_t g = P->p_uses[i];
-            p[i] = cv_mul(val, inv[g]);
-            dp[i] = cv_mul(cv_sub(der, cv_mul(cv_mul(val, dden[g]), inv[g])), inv[g]);
-        }
-        /* coefficients: monomials of p, then sums of integer multiples */
-        Mp[0] = cv_one();
-        dMp[0] = cv_zero();
-        for (Py_ssize_t l = 0; l < P->n_plev; l++) {
-            int64_t id = P->pl_idx[l], pa = P->pl_parent[l], v = P->pl_var[l];
-            if (pa == 0) { /* 1 * p, 0 * p + 1 * dp: exactly p and dp */
-                Mp[id] = p[v];
-                dMp[id] = dp[v];
-                continue;
-            }
-            dMp[id] = cv_add(cv_mul(dMp[pa], p[v]), cv_mul(Mp[pa], dp[v]));
-            Mp[id] = cv_mul(Mp[pa], p[v]);
-        }
-        if (P->n_present < P->n_out) /* outputs without terms are zero */
-            for (Py_ssize_t o = 0; o < P->n_out; o++) cf[o] = dcf[o] = cv_zero();
-        for (Py_ssize_t g = 0; g < P->n_present; g++) {
-            Py_ssize_t a = P->t_starts[g], b = (g + 1 < P->n_present) ? P->t_starts[g + 1] : P->n_tc;
-            cv acc = cv_zero(), dacc = cv_zero();
-            for (Py_ssize_t t = a; t < b; t++) {
-                acc = cv_add(acc, cv_scale(Mp[P->t_mono[t]], P->t_coef[t]));
-                dacc = cv_add(dacc, cv_scale(dMp[P->t_mono[t]], P->t_coef[t]));
-            }
-            cf[P->t_present[g]] = acc;
-            dcf[P->t_present[g]] = dacc;
-        }
-        /* monomials of X, H, H_s, the Jacobian */
-        cv Xv[64];
+        coefficients_lanes(P, s, pn, pd, &W);
+        cv Xv[64], dxv[64], vvv[64];
         for (Py_ssize_t v = 0; v < nx; v++)
             for (int q = 0; q < LANES; q++) {
                 Xv[v].r[q] = valid[q] ? creal(xr[q][v]) : 0.0;
                 Xv[v].i[q] = valid[q] ? cimag(xr[q][v]) : 0.0;
             }
-        Mx[0] = cv_one();
-        for (Py_ssize_t l = 0; l < P->n_xlev; l++) {
-            int64_t v = P->xl_var[l];
-            Mx[P->xl_idx[l]] = (P->xl_parent[l] == 0) ? Xv[v] : cv_mul(Mx[P->xl_parent[l]], Xv[v]);
-        }
-        for (Py_ssize_t e = 0; e < ne; e++) {
-            Py_ssize_t a = P->eq_starts[e], b = (e + 1 < ne) ? P->eq_starts[e + 1] : P->n_terms;
-            cv h = cv_zero(), hs = cv_zero();
-            for (Py_ssize_t t = a; t < b; t++) {
-                cv mx = Mx[P->term_mono[t]];
-                if (need_h) h = cv_add(h, cv_mul(cf[P->term_coef[t]], mx));
-                if (need_t) hs = cv_add(hs, cv_mul(dcf[P->term_coef[t]], mx));
-            }
-            H[e] = h;
-            Hs[e] = hs;
-        }
-        for (Py_ssize_t q = 0; q < ne * nx; q++) J[q] = cv_zero();
-        for (Py_ssize_t g = 0; g < P->n_dgroups; g++) {
-            Py_ssize_t a = P->d_starts[g], b = (g + 1 < P->n_dgroups) ? P->d_starts[g + 1] : P->n_d;
-            cv acc = cv_zero();
-            for (Py_ssize_t t = a; t < b; t++)
-                acc = cv_add(acc, cv_mul(cv_scale(cf[P->d_coef[t]], P->d_factor[t]), Mx[P->d_mono[t]]));
-            J[P->d_targets[g]] = acc;
-        }
-        /* A = J Q */
-        for (Py_ssize_t q = 0; q < ne * n; q++) A[q] = cv_zero();
-        for (Py_ssize_t q = 0; q < P->n_q; q++) {
-            int64_t rw = P->q_row[q], col = P->q_col[q];
-            cv qv = cv_zero();
-            for (int l = 0; l < LANES; l++) {
-                qv.r[l] = creal(P->q_val[q]);
-                qv.i[l] = cimag(P->q_val[q]);
-            }
-            for (Py_ssize_t e = 0; e < ne; e++) A[e * n + col] = cv_add(A[e * n + col], cv_mul(J[e * nx + rw], qv));
-        }
-        /* right-hand sides, Gaussian elimination (each lane its own pivots), dX = Q y */
-        cv dsv = cv_zero();
-        for (int l = 0; l < LANES; l++) {
-            dsv.r[l] = creal(DS[row[l]]);
-            dsv.i[l] = cimag(DS[row[l]]);
-        }
-        for (Py_ssize_t e = 0; e < ne; e++) {
-            if (newton) {
-                Bm[e * k] = cv_sub(cv_zero(), H[e]);
-                if (want_v) Bm[e * k + 1] = cv_mul(cv_sub(cv_zero(), Hs[e]), dsv);
-            } else {
-                Bm[e * k] = cv_mul(cv_sub(cv_zero(), Hs[e]), dsv);
-            }
-        }
         int ok[LANES];
         for (int l = 0; l < LANES; l++) ok[l] = valid[l];
-        lu_solve_lanes(A, Bm, n, k, ok);
-        cv dxv[64], vvv[64];
-        for (Py_ssize_t j = 0; j < nx && j < 64; j++) dxv[j] = vvv[j] = cv_zero();
-        for (Py_ssize_t q = 0; q < P->n_q; q++) {
-            int64_t rw = P->q_row[q], col = P->q_col[q];
-            cv qv = cv_zero();
-            for (int l = 0; l < LANES; l++) {
-                qv.r[l] = creal(P->q_val[q]);
-                qv.i[l] = cimag(P->q_val[q]);
-            }
-            if (newton) {
-                dxv[rw] = cv_add(dxv[rw], cv_mul(qv, Bm[col * k]));
-                if (want_v) vvv[rw] = cv_add(vvv[rw], cv_mul(qv, Bm[col * k + 1]));
-            } else {
-                vvv[rw] = cv_add(vvv[rw], cv_mul(qv, Bm[col * k]));
-            }
-        }
+        linearized_lanes(P, &W, Xv, dsv, newton, want_v, ok, dxv, vvv);
         for (int l = 0; l < LANES && r0 + l < N; l++) {
             Py_ssize_t r = r0 + l;
             int good = ok[l];
-            for (Py_ssize_t q = 0; good && q < n * k; q++) good = isfinite(Bm[q].r[l]) && isfinite(Bm[q].i[l]);
             OK[r] = (unsigned char)good;
             cplx *dx = DX + r * nx, *vv = V + r * nx;
             for (Py_ssize_t j = 0; j < nx; j++) {
@@ -488,8 +540,7 @@ static PyObject *solve(PyObject *self, PyObject *args) {
 
     /* LANES rows at a time: every operation of the evaluation is elementwise over the lanes (the
      * same IEEE operations as one row alone; a short last group repeats its last row) */
-    size_t words = (size_t)(2 * np_ + 2 * P->p_groups + 2 * P->n_pmono + 2 * P->n_out + P->n_xmono + 2 * ne +
-                            ne * nx + ne * n + 2 * n);
+    size_t words = work_words(P);
     cv *work = aligned_alloc(64, ((words * sizeof(cv) + 63) / 64) * 64);
     if (!work) {
         PyErr_NoMemory();
@@ -504,6 +555,302 @@ static PyObject *solve(PyObject *self, PyObject *args) {
 done:
     {
         Buf *all[] = {&bX, &bs, &bds, &bm, &bn, &bd, &bdx, &bv, &bok};
+        for (size_t q = 0; q < sizeof(all) / sizeof(all[0]); q++)
+            if (all[q]->held) PyBuffer_Release(&all[q]->b);
+    }
+    return ret;
+}
+
+/* ---- the path tracker (synthesis/homotopy/tracker.py: track, advance, newton) ---- */
+
+typedef struct {
+    double tol, target_error, max_first, min_step, max_step;
+    int64_t max_newton, max_steps;
+} TrackOptions;
+
+enum { T_RUNNING = 0, T_DONE = 1, T_MIN_STEP = 2, T_MAX_STEPS = 3, T_NONFINITE = 4 };
+
+/* max_j |z_j| of every lane (NaN where a coordinate is NaN): |z| = sqrt(re^2 + im^2), and
+ * C's hypot where that overflows */
+static inline __attribute__((always_inline)) v4 max_abs_lanes(const cv *z, Py_ssize_t nx) {
+    v4 m = {0.0};
+    for (Py_ssize_t j = 0; j < nx; j++) {
+        v4 a = z[j].r * z[j].r + z[j].i * z[j].i;
+        for (int l = 0; l < LANES; l++) a[l] = sqrt(a[l]);
+        vi take = (a > m) | (a != a);
+        m = v_sel(take, a, m);
+    }
+    for (int l = 0; l < LANES; l++)
+        if (isinf(m[l])) {
+            double h = 0.0;
+            for (Py_ssize_t j = 0; j < nx; j++) {
+                double a = hypot(z[j].r[l], z[j].i[l]);
+                if (a > h || isnan(a)) h = a;
+            }
+            m[l] = h;
+        }
+    return m;
+}
+
+/* One lane's path: its row, instance pointers and state. */
+typedef struct {
+    Py_ssize_t row;
+    double tau, tau1, step, kappa;
+    int64_t steps, rejected;
+} Lane;
+
+/* The rows of track(): every path along s = 1 - tau (the tracker's Linear curve, ds/dtau = -1)
+ * from tau0 to tau1 with the predictor-corrector of synthesis/homotopy/tracker.py (classical
+ * Runge-Kutta, the first stage the velocity of the last Newton iteration; Newton's method with
+ * the contraction test and the kappa shortcut; the step from the first correction). LANES paths
+ * at a time, each with its own step; a lane whose path ends takes the next row. A row's result
+ * depends only on that row. The coefficients at a stage's s are computed once for the lanes'
+ * solves there (k2 and k3 share s(tau + h/2), k4 and the Newton iterations s(tau + h)). */
+__attribute__((target_clones("avx512f", "avx2", "default"))) static void track_rows(
+    const Plan *P, Py_ssize_t N, cplx *X, double *TAU, const double *TAU1, double *STEP, cplx *V, int64_t *STATUS,
+    int64_t *STEPS, int64_t *REJ, const int64_t *mem, const cplx *PN, const cplx *PD, Py_ssize_t nB_num,
+    Py_ssize_t nB_den, TrackOptions o, cv *work) {
+    const Py_ssize_t nx = P->nx, np_ = P->n_p;
+    const Py_ssize_t pstride = (P->p_deg + 1) * np_, dstride = (P->d_deg + 1) * P->p_groups;
+    Work W = work_split(P, work);
+    cv Xs[64], Vs[64], Xt[64], K2[64], K3[64], K4[64], Xn[64], Vn[64], dxv[64], vk[64];
+    Lane L[LANES];
+    const cplx *pn[LANES], *pd[LANES];
+    int active[LANES];
+    Py_ssize_t next = 0;
+    const cv dsv = {(v4){0.0} - 1.0, (v4){0.0}}; /* ds/dtau = -1 */
+
+    /* load the next running row into lane l (or leave it empty) */
+#define LOAD(l)                                                                               \
+    do {                                                                                      \
+        active[l] = 0;                                                                        \
+        while (next < N && STATUS[next] != T_RUNNING) next++;                                 \
+        if (next < N) {                                                                       \
+            Py_ssize_t r_ = next++;                                                           \
+            int64_t m_ = mem[r_];                                                             \
+            int ok_ = (m_ >= 0 && m_ < nB_num && m_ < nB_den);                                \
+            L[l] = (Lane){r_, TAU[r_], TAU1[r_], STEP[r_], NAN, 0, 0};                        \
+            pn[l] = PN + (ok_ ? m_ : 0) * pstride;                                            \
+            pd[l] = PD + (ok_ ? m_ : 0) * dstride;                                            \
+            for (Py_ssize_t j = 0; j < nx; j++) {                                             \
+                Xs[j].r[l] = creal(X[r_ * nx + j]);                                           \
+                Xs[j].i[l] = cimag(X[r_ * nx + j]);                                           \
+                Vs[j].r[l] = creal(V[r_ * nx + j]);                                           \
+                Vs[j].i[l] = cimag(V[r_ * nx + j]);                                           \
+            }                                                                                 \
+            active[l] = ok_ ? 1 : 2; /* 2: a member out of range: every solve fails */        \
+        } else {                                                                              \
+            pn[l] = PN;                                                                       \
+            pd[l] = PD;                                                                       \
+            for (Py_ssize_t j = 0; j < nx; j++) /* this lane only */                          \
+                Xs[j].r[l] = Xs[j].i[l] = Vs[j].r[l] = Vs[j].i[l] = 0.0;                      \
+        }                                                                                     \
+    } while (0)
+
+    for (int l = 0; l < LANES; l++) LOAD(l);
+    for (;;) {
+        int any = 0;
+        for (int l = 0; l < LANES; l++) any |= active[l];
+        if (!any) break;
+        double h[LANES], tn[LANES];
+        int last[LANES];
+        v4 hh = {0.0}, half = {0.0};
+        cv smid = cv_zero(), sn = cv_zero();
+        for (int l = 0; l < LANES; l++) {
+            if (!active[l]) continue;
+            double remaining = L[l].tau1 - L[l].tau;
+            h[l] = L[l].step < remaining ? L[l].step : remaining;
+            last[l] = h[l] >= remaining;
+            tn[l] = last[l] ? L[l].tau1 : L[l].tau + h[l];
+            hh[l] = tn[l] - L[l].tau;
+            half[l] = 0.5 * hh[l];
+            smid.r[l] = 1.0 - (L[l].tau + half[l]);
+            sn.r[l] = 1.0 - tn[l];
+        }
+        int okp[LANES], ok[LANES];
+        /* the predictor: k2, k3 at s(tau + h/2), k4 at s(tau + h) */
+        coefficients_lanes(P, smid, pn, pd, &W);
+        for (Py_ssize_t j = 0; j < nx; j++) Xt[j] = (cv){Xs[j].r + half * Vs[j].r, Xs[j].i + half * Vs[j].i};
+        for (int l = 0; l < LANES; l++) ok[l] = active[l] == 1;
+        linearized_lanes(P, &W, Xt, dsv, 0, 0, ok, dxv, K2);
+        for (int l = 0; l < LANES; l++) okp[l] = ok[l];
+        for (Py_ssize_t j = 0; j < nx; j++) Xt[j] = (cv){Xs[j].r + half * K2[j].r, Xs[j].i + half * K2[j].i};
+        for (int l = 0; l < LANES; l++) ok[l] = active[l] == 1;
+        linearized_lanes(P, &W, Xt, dsv, 0, 0, ok, dxv, K3);
+        for (int l = 0; l < LANES; l++) okp[l] &= ok[l];
+        coefficients_lanes(P, sn, pn, pd, &W);
+        for (Py_ssize_t j = 0; j < nx; j++) Xt[j] = (cv){Xs[j].r + hh * K3[j].r, Xs[j].i + hh * K3[j].i};
+        for (int l = 0; l < LANES; l++) ok[l] = active[l] == 1;
+        linearized_lanes(P, &W, Xt, dsv, 0, 0, ok, dxv, K4);
+        for (int l = 0; l < LANES; l++) okp[l] &= ok[l];
+        v4 sixth = hh / 6.0;
+        for (Py_ssize_t j = 0; j < nx; j++) {
+            cv sum = cv_add(cv_add(cv_add(Vs[j], cv_scale(K2[j], 2.0)), cv_scale(K3[j], 2.0)), K4[j]);
+            cv xp = {Xs[j].r + sixth * sum.r, Xs[j].i + sixth * sum.i};
+            for (int l = 0; l < LANES; l++) {
+                Xn[j].r[l] = okp[l] ? xp.r[l] : Xs[j].r[l];
+                Xn[j].i[l] = okp[l] ? xp.i[l] : Xs[j].i[l];
+            }
+        }
+        /* the corrector: Newton's method at s(tau + h), the velocity from its last Jacobian */
+        int live[LANES], conv[LANES];
+        double first[LANES], prev[LANES];
+        for (int l = 0; l < LANES; l++) {
+            live[l] = active[l] != 0;
+            conv[l] = 0;
+            first[l] = prev[l] = INFINITY;
+        }
+        for (Py_ssize_t j = 0; j < nx; j++) Vn[j] = cv_zero();
+        for (int64_t it = 0; it < o.max_newton; it++) {
+            int nl = 0;
+            for (int l = 0; l < LANES; l++) nl += live[l];
+            if (!nl) break;
+            for (int l = 0; l < LANES; l++) {
+                ok[l] = live[l] && active[l] == 1;
+                for (Py_ssize_t j = 0; ok[l] && j < nx; j++) ok[l] = isfinite(Xn[j].r[l]) && isfinite(Xn[j].i[l]);
+            }
+            for (Py_ssize_t j = 0; j < nx; j++) /* rows the kernel would not take are evaluated at 0 */
+                for (int l = 0; l < LANES; l++)
+                    if (!ok[l]) Xt[j].r[l] = Xt[j].i[l] = 0.0;
+                    else Xt[j].r[l] = Xn[j].r[l], Xt[j].i[l] = Xn[j].i[l];
+            linearized_lanes(P, &W, Xt, dsv, 1, 1, ok, dxv, vk);
+            v4 ndx = max_abs_lanes(dxv, nx), nxn = max_abs_lanes(Xn, nx);
+            for (int l = 0; l < LANES; l++) {
+                if (!live[l]) continue;
+                double dn = ok[l] ? ndx[l] / (1.0 + nxn[l]) : INFINITY;
+                if (ok[l])
+                    for (Py_ssize_t j = 0; j < nx; j++) {
+                        Xn[j].r[l] += dxv[j].r[l];
+                        Xn[j].i[l] += dxv[j].i[l];
+                    }
+                double left;
+                int contracting;
+                if (it == 0) {
+                    first[l] = dn;
+                    left = dn;
+                    if (isfinite(L[l].kappa) && dn < 1e-3) {
+                        double b = 16.0 * L[l].kappa * dn * dn;
+                        left = dn < b ? dn : b;
+                    }
+                    contracting = 1;
+                } else {
+                    double theta = dn / prev[l];
+                    contracting = theta <= 0.5;
+                    left = dn * theta / (1.0 - (theta < 0.5 ? theta : 0.5));
+                    if (it == 1 && ok[l] && prev[l] > 0 && isfinite(prev[l])) L[l].kappa = dn / (prev[l] * prev[l]);
+                }
+                prev[l] = dn;
+                int done = ok[l] && (left < o.tol) && contracting;
+                if (done) {
+                    conv[l] = 1;
+                    for (Py_ssize_t j = 0; j < nx; j++) {
+                        Vn[j].r[l] = vk[j].r[l];
+                        Vn[j].i[l] = vk[j].i[l];
+                    }
+                }
+                live[l] = !done && ok[l] && contracting;
+            }
+        }
+        /* accept or reject, the next step */
+        for (int l = 0; l < LANES; l++) {
+            if (!active[l]) continue;
+            int finite = 1;
+            for (Py_ssize_t j = 0; finite && j < nx; j++) finite = isfinite(Xn[j].r[l]) && isfinite(Xn[j].i[l]);
+            int accept = okp[l] && conv[l] && (first[l] <= o.max_first) && finite;
+            double err = isfinite(first[l]) ? first[l] : 1e300;
+            double factor = 0.9 * pow(o.target_error / (err > 1e-300 ? err : 1e-300), 0.2);
+            factor = factor < 0.25 ? 0.25 : (factor > 4.0 ? 4.0 : factor);
+            double ns = accept ? (L[l].step > h[l] ? L[l].step : h[l]) * factor : h[l] * (factor < 0.5 ? factor : 0.5);
+            ns = ns < o.max_step ? ns : o.max_step;
+            if (accept) {
+                L[l].tau = tn[l];
+                for (Py_ssize_t j = 0; j < nx; j++) {
+                    Xs[j].r[l] = Xn[j].r[l];
+                    Xs[j].i[l] = Xn[j].i[l];
+                    Vs[j].r[l] = Vn[j].r[l];
+                    Vs[j].i[l] = Vn[j].i[l];
+                }
+            } else {
+                L[l].rejected++;
+            }
+            L[l].step = ns;
+            L[l].steps++;
+            int64_t status = T_RUNNING;
+            if (accept && last[l]) status = T_DONE;
+            else if (L[l].steps >= o.max_steps) status = T_MAX_STEPS;
+            else if (L[l].step < o.min_step) status = T_MIN_STEP;
+            if (status != T_RUNNING) {
+                Py_ssize_t r = L[l].row;
+                for (Py_ssize_t j = 0; j < nx; j++) {
+                    X[r * nx + j] = Xs[j].r[l] + I * Xs[j].i[l];
+                    V[r * nx + j] = Vs[j].r[l] + I * Vs[j].i[l];
+                }
+                TAU[r] = L[l].tau;
+                STEP[r] = L[l].step;
+                STEPS[r] = L[l].steps;
+                REJ[r] = L[l].rejected;
+                STATUS[r] = status;
+                LOAD(l);
+            }
+        }
+    }
+#undef LOAD
+}
+
+/* track(plan, X, tau, tau1, step, v, status, steps, rejected, member, pnum, pden,
+ *       tol, target_error, max_first_correction, min_step, max_step, max_newton, max_steps)
+ *   X, v (N, nx) complex: the start points and their velocities, overwritten by the end points
+ *   and the velocities there; tau, step (N,) float: overwritten; tau1 (N,) float; status (N,)
+ *   int64: rows not 0 (running) are left as they are, the others get the tracker's status;
+ *   steps, rejected (N,) int64: written for the tracked rows. */
+static PyObject *track(PyObject *self, PyObject *args) {
+    PyObject *cap, *oX, *ot, *ot1, *ost, *ov, *ostat, *osteps, *orej, *omem, *onum, *oden;
+    TrackOptions o;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOOOOdddddLL", &cap, &oX, &ot, &ot1, &ost, &ov, &ostat, &osteps, &orej, &omem,
+                          &onum, &oden, &o.tol, &o.target_error, &o.max_first, &o.min_step, &o.max_step, &o.max_newton,
+                          &o.max_steps))
+        return NULL;
+    Plan *P = (Plan *)PyCapsule_GetPointer(cap, "synthesis.kernels.plan");
+    if (!P) return NULL;
+    Buf bX = {0}, bt = {0}, bt1 = {0}, bst = {0}, bv = {0}, bstat = {0}, bsteps = {0}, brej = {0}, bm = {0}, bn = {0},
+        bd = {0};
+    PyObject *ret = NULL;
+    if (get(oX, &bX, 16, 1, "X") || get(ot, &bt, 8, 1, "tau") || get(ot1, &bt1, 8, 0, "tau1") ||
+        get(ost, &bst, 8, 1, "step") || get(ov, &bv, 16, 1, "v") || get(ostat, &bstat, 8, 1, "status") ||
+        get(osteps, &bsteps, 8, 1, "steps") || get(orej, &brej, 8, 1, "rejected") || get(omem, &bm, 8, 0, "member") ||
+        get(onum, &bn, 16, 0, "numerators") || get(oden, &bd, 16, 0, "denominators"))
+        goto done;
+    Py_ssize_t N = bt.b.len / 8;
+    const Py_ssize_t nx = P->nx, np_ = P->n_p;
+    if (bX.b.len / 16 != N * nx || bv.b.len / 16 != N * nx || bt1.b.len / 8 != N || bst.b.len / 8 != N ||
+        bstat.b.len / 8 != N || bsteps.b.len / 8 != N || brej.b.len / 8 != N || bm.b.len / 8 != N) {
+        PyErr_SetString(PyExc_ValueError, "kernel: array sizes do not match the number of rows");
+        goto done;
+    }
+    if (P->n_eq != P->n || nx > 64 || P->p_groups > 8) {
+        PyErr_SetString(PyExc_ValueError, "kernel: the linearized system must be square, with at most 64 homogeneous "
+                                          "coordinates and 8 denominators");
+        goto done;
+    }
+    const Py_ssize_t pstride = (P->p_deg + 1) * np_, dstride = (P->d_deg + 1) * P->p_groups;
+    const Py_ssize_t nB_num = bn.b.len / 16 / (pstride > 0 ? pstride : 1);
+    const Py_ssize_t nB_den = bd.b.len / 16 / (dstride > 0 ? dstride : 1);
+    cv *work = aligned_alloc(64, ((work_words(P) * sizeof(cv) + 63) / 64) * 64);
+    if (!work) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    Py_BEGIN_ALLOW_THREADS;
+    track_rows(P, N, (cplx *)bX.b.buf, (double *)bt.b.buf, (const double *)bt1.b.buf, (double *)bst.b.buf,
+               (cplx *)bv.b.buf, (int64_t *)bstat.b.buf, (int64_t *)bsteps.b.buf, (int64_t *)brej.b.buf,
+               (const int64_t *)bm.b.buf, (const cplx *)bn.b.buf, (const cplx *)bd.b.buf, nB_num, nB_den, o, work);
+    Py_END_ALLOW_THREADS;
+    free(work);
+    Py_INCREF(Py_None);
+    ret = Py_None;
+done:
+    {
+        Buf *all[] = {&bX, &bt, &bt1, &bst, &bv, &bstat, &bsteps, &brej, &bm, &bn, &bd};
         for (size_t q = 0; q < sizeof(all) / sizeof(all[0]); q++)
             if (all[q]->held) PyBuffer_Release(&all[q]->b);
     }
@@ -722,6 +1069,7 @@ static PyMethodDef methods[] = {
     {"dd_residual", dd_residual, METH_VARARGS, "Residuals of a system in complex double-double (see the source)."},
     {"make_plan", make_plan, METH_VARARGS, "Copy the index arrays of a batched parameter homotopy into a plan."},
     {"solve", solve, METH_VARARGS, "Evaluate and solve the linearized homotopy at every row (see the module source)."},
+    {"track", track, METH_VARARGS, "Track every row's path along s = 1 - tau (see the source)."},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_kernels",

@@ -16,6 +16,12 @@ d/ds), the terms, the Jacobian, and Gaussian elimination with partial pivoting. 
 general: any system whose coefficients are a PolynomialMap with real coefficients of
 parameters that move along rational paths.
 
+For the straight parameter paths (s = 1 - τ, :class:`~synthesis.homotopy.tracker.Linear`)
+the whole tracking loop runs in C as well (:func:`track_linear`: the predictor, the
+corrector and the step control of :mod:`synthesis.homotopy.tracker`, eight paths at a time
+in the processor's vector lanes, without a Python call per step): the same steps path by
+path as tracker.py's loop, the end points equal to rounding.
+
 The extension is built by ``pip install`` (``setup.py``). Without it (no compiler), or
 with the environment variable ``SYNTHESIS_NO_KERNEL`` set, :func:`available` is False
 and the numpy formulas of the same quantities are used: the same solutions, rounded
@@ -85,6 +91,22 @@ def linearized_solve(plan, X, s, ds, member, path, newton: bool, want_v: bool):
     return dx, v, ok
 
 
+def track_linear(plan, X, tau, tau1, step, v, status, steps, rejected, member, path, o) -> None:
+    """:func:`~synthesis.homotopy.tracker.track` along s = 1 - τ for every row whose
+    ``status`` is running, in place (``X``, ``v`` (N, nx) complex, ``tau``, ``step``
+    float, ``status``, ``steps``, ``rejected`` int64, all C-contiguous; ``tau1`` the
+    ends, ``member`` each row's instance, ``o`` the
+    :class:`~synthesis.homotopy.tracker.TrackerOptions`)."""
+    for a, kind in ((X, complex), (v, complex), (tau, float), (step, float), (status, np.int64), (steps, np.int64),
+                    (rejected, np.int64)):
+        if a.dtype != kind or not a.flags.c_contiguous:
+            raise TypeError(f"track_linear: an array of {a.dtype} (C-contiguous: {a.flags.c_contiguous}); expected {kind}")
+    _kernels.track(plan, X, tau, np.ascontiguousarray(tau1, dtype=float), step, v, status, steps, rejected,
+                   np.ascontiguousarray(member, dtype=np.int64), path.numerator, path.denominator,
+                   float(o.tol), float(o.target_error), float(o.max_first_correction), float(o.min_step),
+                   float(o.max_step), int(o.max_newton), int(o.max_steps))
+
+
 def dd_sums(levels, n_monomials: int, x: tuple, term_mono, coef: tuple, starts, rows) -> tuple:
     """The kernel of :func:`synthesis.homotopy.extended._dd_sums`: sums of terms
     coef[rows[i], t] x_i^{e_t} in complex double-double, one sum per group of terms."""
@@ -124,4 +146,4 @@ def jacobian_terms(c, x: np.ndarray, coef: np.ndarray, d_coef: np.ndarray, n_equ
                       np.ascontiguousarray(np.atleast_2d(coef)), rows, J)
     return J.reshape(N, n_equations, n_variables)
 
-__all__ = ["available", "make_plan", "linearized_solve", "dd_sums", "jacobian_terms"]
+__all__ = ["available", "make_plan", "linearized_solve", "track_linear", "dd_sums", "jacobian_terms"]

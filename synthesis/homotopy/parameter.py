@@ -303,6 +303,19 @@ class BatchParameterHomotopy:
     def lift(self, y: np.ndarray) -> np.ndarray:
         return y @ self._shared()["QT"]
 
+    def track_linear(self, X, tau, tau1, step, v, status, steps, rejected, options) -> bool:
+        """The whole of :func:`~synthesis.homotopy.tracker.track` along its ``Linear`` curve
+        (s = 1 - τ) in the compiled kernel, when it is built (False otherwise, and nothing
+        is touched): the same predictor, corrector and step control, path by path (the
+        arrays, as ``track`` holds them, are updated in place)."""
+        plan = self._shared()["plan"]
+        if plan is None:
+            return False
+        from .kernels import track_linear
+
+        track_linear(plan, X, tau, tau1, step, v, status, steps, rejected, self.member, self.path, options)
+        return True
+
 
 def _start_points(system: System, start_solutions) -> np.ndarray:
     """The start solutions as a complex (S, n) array, checked against the system."""

@@ -256,6 +256,9 @@ def track(hom, X0, tau0, tau1, pm=LogRadial, r=None, options: TrackerOptions = T
         status[~okv & (status == RUNNING)] = NONFINITE
     else:
         v = np.array(v0, dtype=complex, copy=True)
+    native = getattr(hom, "track_linear", None) if pm is Linear else None
+    if native is not None and native(X, tau, tau1, step, v, status, steps, rejected, o):
+        return {"X": X, "tau": tau, "status": status, "steps": steps, "rejected": rejected, "step": step, "v": v}
     kappa = np.full(N, np.nan)
     while True:
         idx = np.nonzero(status == RUNNING)[0]
