@@ -21,6 +21,6 @@ class OptionalBuildExt(build_ext):
 
 setup(
     ext_modules=[Extension("synthesis.homotopy._kernels", ["synthesis/homotopy/_kernels.c"],
-                           extra_compile_args=["-O3", "-fno-wrapv", "-fcx-fortran-rules", "-ffp-contract=off"])],
+                           extra_compile_args=["-O3", "-fno-wrapv", "-fcx-fortran-rules", "-ffp-contract=off", "-fno-math-errno"])],
     cmdclass={"build_ext": OptionalBuildExt},
 )

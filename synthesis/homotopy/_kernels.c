@@ -592,6 +592,20 @@ static inline __attribute__((always_inline)) v4 max_abs_lanes(const cv *z, Py_ss
     return m;
 }
 
+/* all ones in the lanes where flag[l] is set */
+static inline __attribute__((always_inline)) vi lane_mask(const int *flag) {
+    vi m;
+    for (int l = 0; l < LANES; l++) m[l] = flag[l] ? -1 : 0;
+    return m;
+}
+
+/* all ones in the lanes where every coordinate of z is finite */
+static inline __attribute__((always_inline)) vi finite_lanes(const cv *z, Py_ssize_t nx) {
+    vi m = (vi){0} - 1;
+    for (Py_ssize_t j = 0; j < nx; j++) m &= (v_abs(z[j].r) <= 1.7976931348623157e308) & (v_abs(z[j].i) <= 1.7976931348623157e308);
+    return m;
+}
+
 /* One lane's path: its row, instance pointers and state. */
 typedef struct {
     Py_ssize_t row;
@@ -684,13 +698,10 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) static void track_r
         linearized_lanes(P, &W, Xt, dsv, 0, 0, ok, dxv, K4);
         for (int l = 0; l < LANES; l++) okp[l] &= ok[l];
         v4 sixth = hh / 6.0;
+        vi mp = lane_mask(okp);
         for (Py_ssize_t j = 0; j < nx; j++) {
             cv sum = cv_add(cv_add(cv_add(Vs[j], cv_scale(K2[j], 2.0)), cv_scale(K3[j], 2.0)), K4[j]);
-            cv xp = {Xs[j].r + sixth * sum.r, Xs[j].i + sixth * sum.i};
-            for (int l = 0; l < LANES; l++) {
-                Xn[j].r[l] = okp[l] ? xp.r[l] : Xs[j].r[l];
-                Xn[j].i[l] = okp[l] ? xp.i[l] : Xs[j].i[l];
-            }
+            Xn[j] = cv_sel(mp, (cv){Xs[j].r + sixth * sum.r, Xs[j].i + sixth * sum.i}, Xs[j]);
         }
         /* the corrector: Newton's method at s(tau + h), the velocity from its last Jacobian */
         int live[LANES], conv[LANES];
@@ -705,24 +716,20 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) static void track_r
             int nl = 0;
             for (int l = 0; l < LANES; l++) nl += live[l];
             if (!nl) break;
-            for (int l = 0; l < LANES; l++) {
-                ok[l] = live[l] && active[l] == 1;
-                for (Py_ssize_t j = 0; ok[l] && j < nx; j++) ok[l] = isfinite(Xn[j].r[l]) && isfinite(Xn[j].i[l]);
-            }
-            for (Py_ssize_t j = 0; j < nx; j++) /* rows the kernel would not take are evaluated at 0 */
-                for (int l = 0; l < LANES; l++)
-                    if (!ok[l]) Xt[j].r[l] = Xt[j].i[l] = 0.0;
-                    else Xt[j].r[l] = Xn[j].r[l], Xt[j].i[l] = Xn[j].i[l];
+            vi fin = finite_lanes(Xn, nx);
+            for (int l = 0; l < LANES; l++) ok[l] = live[l] && active[l] == 1 && fin[l];
+            vi mo = lane_mask(ok);
+            for (Py_ssize_t j = 0; j < nx; j++) Xt[j] = cv_sel(mo, Xn[j], cv_zero()); /* others evaluated at 0 */
             linearized_lanes(P, &W, Xt, dsv, 1, 1, ok, dxv, vk);
             v4 ndx = max_abs_lanes(dxv, nx), nxn = max_abs_lanes(Xn, nx);
+            int upd[LANES], done_[LANES];
+            for (int l = 0; l < LANES; l++) upd[l] = live[l] && ok[l];
+            vi mu = lane_mask(upd);
+            for (Py_ssize_t j = 0; j < nx; j++) Xn[j] = cv_sel(mu, cv_add(Xn[j], dxv[j]), Xn[j]);
             for (int l = 0; l < LANES; l++) {
+                done_[l] = 0;
                 if (!live[l]) continue;
                 double dn = ok[l] ? ndx[l] / (1.0 + nxn[l]) : INFINITY;
-                if (ok[l])
-                    for (Py_ssize_t j = 0; j < nx; j++) {
-                        Xn[j].r[l] += dxv[j].r[l];
-                        Xn[j].i[l] += dxv[j].i[l];
-                    }
                 double left;
                 int contracting;
                 if (it == 0) {
@@ -741,38 +748,31 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) static void track_r
                 }
                 prev[l] = dn;
                 int done = ok[l] && (left < o.tol) && contracting;
-                if (done) {
-                    conv[l] = 1;
-                    for (Py_ssize_t j = 0; j < nx; j++) {
-                        Vn[j].r[l] = vk[j].r[l];
-                        Vn[j].i[l] = vk[j].i[l];
-                    }
-                }
+                if (done) conv[l] = done_[l] = 1;
                 live[l] = !done && ok[l] && contracting;
             }
+            vi md = lane_mask(done_);
+            for (Py_ssize_t j = 0; j < nx; j++) Vn[j] = cv_sel(md, vk[j], Vn[j]);
         }
         /* accept or reject, the next step */
+        vi fin = finite_lanes(Xn, nx);
+        int acc[LANES];
+        for (int l = 0; l < LANES; l++) acc[l] = active[l] && okp[l] && conv[l] && (first[l] <= o.max_first) && fin[l];
+        vi ma = lane_mask(acc);
+        for (Py_ssize_t j = 0; j < nx; j++) {
+            Xs[j] = cv_sel(ma, Xn[j], Xs[j]);
+            Vs[j] = cv_sel(ma, Vn[j], Vs[j]);
+        }
         for (int l = 0; l < LANES; l++) {
             if (!active[l]) continue;
-            int finite = 1;
-            for (Py_ssize_t j = 0; finite && j < nx; j++) finite = isfinite(Xn[j].r[l]) && isfinite(Xn[j].i[l]);
-            int accept = okp[l] && conv[l] && (first[l] <= o.max_first) && finite;
+            int accept = acc[l];
             double err = isfinite(first[l]) ? first[l] : 1e300;
             double factor = 0.9 * pow(o.target_error / (err > 1e-300 ? err : 1e-300), 0.2);
             factor = factor < 0.25 ? 0.25 : (factor > 4.0 ? 4.0 : factor);
             double ns = accept ? (L[l].step > h[l] ? L[l].step : h[l]) * factor : h[l] * (factor < 0.5 ? factor : 0.5);
             ns = ns < o.max_step ? ns : o.max_step;
-            if (accept) {
-                L[l].tau = tn[l];
-                for (Py_ssize_t j = 0; j < nx; j++) {
-                    Xs[j].r[l] = Xn[j].r[l];
-                    Xs[j].i[l] = Xn[j].i[l];
-                    Vs[j].r[l] = Vn[j].r[l];
-                    Vs[j].i[l] = Vn[j].i[l];
-                }
-            } else {
-                L[l].rejected++;
-            }
+            if (accept) L[l].tau = tn[l];
+            else L[l].rejected++;
             L[l].step = ns;
             L[l].steps++;
             int64_t status = T_RUNNING;
