@@ -8,7 +8,8 @@ import pytest
 import sympy as sp
 
 from synthesis.homotopy import System
-from synthesis.homotopy.certify import Interval, _mul, _sum_reduceat, krawczyk
+from synthesis.homotopy import certify
+from synthesis.homotopy.certify import Interval, _mul, _sum_reduceat, krawczyk, krawczyk_batch
 
 x, y = sp.symbols("x y")
 
@@ -134,3 +135,56 @@ def test_parametric_system_certified_at_float_parameters():
     assert c.certified
     with pytest.raises(ValueError, match="real systems"):
         krawczyk(S, [1.0, 1.0], np.array([3.0 + 1j]))
+
+
+def _same_certificates(a, b):
+    assert len(a) == len(b)
+    for u, v in zip(a, b):
+        assert (u.certified, u.message) == (v.certified, v.message)
+        for name in ("radius", "contraction", "box_lo", "box_hi"):
+            assert np.array_equal(getattr(u, name), getattr(v, name), equal_nan=True), name
+
+
+@pytest.mark.skipif(certify._certkernels is None, reason="the compiled certification kernel is not built")
+def test_compiled_certification_agrees_with_the_numpy_formulas_to_the_bit(monkeypatch, rng, seed002_result,
+                                                                           seed002_poses):
+    """_certkernels.c does the operations of the numpy formulas in the same order (numpy's
+    pairwise sums, np.minimum / np.maximum, nextafter): the certificates of the 2R
+    system's real roots, of points that are no roots (other radii, failures), and the
+    enclosures at awkward values (zeros, subnormals, overflow to infinity) are the same bits."""
+    from synthesis.spatial2r import two_r_system
+    from synthesis.spatial2r.synthesize import solver_parameters
+
+    S = two_r_system()
+    X = np.array([_solution_vector(m, seed002_result) for m in seed002_result.mechanisms])
+    X = np.concatenate([X, X + 1e-9, X + 1e-7 * rng.standard_normal(X.shape), X + 1e-3])
+    P = np.repeat(solver_parameters(seed002_poses.poses)[0][None], X.shape[0], axis=0)
+    a = krawczyk_batch(S, X, P)
+    pm = S._coeff_fn.__self__
+    Q = rng.standard_normal((40, 24)) * 10.0 ** rng.integers(-200, 200, (40, 24)).astype(float)
+    Q[rng.random(Q.shape) < 0.2] = 0.0
+    Q[0, :3] = [5e-324, -5e-324, 1e300]
+    with np.errstate(all="ignore"):
+        lo_c, hi_c = certify._polynomial_map_intervals(pm, Q)
+        monkeypatch.setattr(certify, "_certkernels", None)
+        lo_n, hi_n = certify._polynomial_map_intervals(pm, Q)
+    assert np.array_equal(lo_c, lo_n, equal_nan=True) and np.array_equal(hi_c, hi_n, equal_nan=True)
+    assert not np.all(np.isfinite(lo_c))  # the overflowing row went through the special cases
+    _same_certificates(a, krawczyk_batch(S, X, P))
+    assert any(c.certified for c in a) and not all(c.certified for c in a)
+
+
+@pytest.mark.skipif(certify._certkernels is None, reason="the compiled certification kernel is not built")
+def test_compiled_certification_of_a_small_system(monkeypatch):
+    """The same bits on a system with one parameter point for all boxes and a zero Jacobian
+    entry (a shared coefficient row, an empty group)."""
+    a = sp.Symbol("a")
+    S = System([x**2 - a, y - x**3 + 2 * a], [x, y], [a])
+    r = np.sqrt(3.0)
+    X = np.array([[r, r**3 - 6], [r + 1e-12, r**3 - 6], [-r, -(r**3) - 6], [0.0, 0.0]])
+    one = krawczyk_batch(S, X, np.array([3.0]))
+    rows = krawczyk_batch(S, X, np.full((4, 1), 3.0))
+    monkeypatch.setattr(certify, "_certkernels", None)
+    _same_certificates(one, krawczyk_batch(S, X, np.array([3.0])))
+    _same_certificates(rows, krawczyk_batch(S, X, np.full((4, 1), 3.0)))
+    assert one[0].certified and not one[3].certified

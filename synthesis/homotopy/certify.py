@@ -22,15 +22,28 @@ proof for the system as given, not an estimate:
   system certified is the one defined by the floating-point parameters, exactly.
 
 Only real solutions are certified (real intervals); that is what the toolkit reports.
+
+The batched test (:func:`krawczyk_batch`) runs its interval arithmetic in C when the
+extension ``_certkernels`` is built (``_certkernels.c``: the same operations in the same
+order, the same bits; the matrix products stay in BLAS), else in numpy; the environment
+variable ``SYNTHESIS_NO_KERNEL`` selects numpy, as for the tracker's kernel.
 """
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
 
 from .system import System
+
+try:  # built by setup.py
+    from . import _certkernels
+except ImportError:  # pragma: no cover - without a C compiler
+    _certkernels = None
+if os.environ.get("SYNTHESIS_NO_KERNEL"):  # the numpy formulas, for comparison
+    _certkernels = None
 
 _U = 2.0**-53
 
@@ -140,6 +153,18 @@ def _scale(Y, lo, hi):
     return _down(np.minimum(a, b)), _up(np.maximum(a, b))
 
 
+def _midpoint_radius(lo, hi):
+    """[lo, hi] ⊆ c ± r with c = fl((lo + hi) / 2) and r rounded up."""
+    c = 0.5 * (lo + hi)
+    return c, _up(np.maximum(_up(hi - c), _up(c - lo)))
+
+
+def _products(Y, c, abs_c, r):
+    """The matrix products of :func:`_float_times_interval_matrix` (BLAS): Y c, |Y| |c|, |Y| r."""
+    aY = np.abs(Y)
+    return Y @ c, aY @ abs_c, aY @ r
+
+
 def _float_times_interval_matrix(Y, lo, hi):
     """An enclosure of the products Y [lo, hi] of float matrices Y (m, n, k) and interval
     matrices (m, k, l), in midpoint-radius form (Rump, BIT 39, 1999, "Fast and parallel
@@ -151,16 +176,22 @@ def _float_times_interval_matrix(Y, lo, hi):
     (1 - γ_k) times the exact one), the radius γ_k P1 + P2 divided by (1 - γ_k) and
     rounded up covers both. The matrix products run in BLAS (``matmul``); the
     enclosure is at most 1.5 times wider than the endpoint form (Rump, Prop. 2.2)."""
-    c = 0.5 * (lo + hi)
-    r = _up(np.maximum(_up(hi - c), _up(c - lo)))
-    k = Y.shape[-1]
-    g = float(_gamma(k + 2))
-    aY = np.abs(Y)
-    C = Y @ c
-    P1 = aY @ np.abs(c)
-    P2 = aY @ r
+    c, r = _midpoint_radius(lo, hi)
+    g = float(_gamma(Y.shape[-1] + 2))
+    C, P1, P2 = _products(Y, c, np.abs(c), r)
     rad = _up(_up(g * P1 + P2) * (1.0 + 2.0 * g + 8.0 * _U))
     return _down(C - rad), _up(C + rad)
+
+
+def _i64(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.int64)
+
+
+def _tree(levels, n_monomials: int) -> tuple:
+    """A monomial tree's levels as the C kernel takes them: (idx, parent, var) flat, and
+    the number of monomials."""
+    flat = [_i64(np.concatenate([lv[k] for lv in levels]) if levels else []) for k in range(3)]
+    return (*flat, np.array([n_monomials], dtype=np.int64))
 
 
 def _polynomial_map_intervals(pm, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -168,13 +199,19 @@ def _polynomial_map_intervals(pm, p: np.ndarray) -> tuple[np.ndarray, np.ndarray
     point p (n_p,), or at each row of p (M, n_p), vectorised: monomials of p by interval
     products, then sums."""
     lead = p.shape[:-1]
+    a = np.real(pm._t_coef)
+    if np.any(a != np.round(a)) or np.any(np.abs(a) >= 2**53):
+        raise ValueError("certification expects integer coefficients in the parameter polynomials")
+    if _certkernels is not None:
+        P = np.ascontiguousarray(p.reshape(-1, p.shape[-1]), dtype=float)
+        lo, hi = np.empty((P.shape[0], pm.n_outputs)), np.empty((P.shape[0], pm.n_outputs))
+        _certkernels.poly_intervals(*_tree(pm.levels, pm.n_monomials), _i64(pm._t_mono), np.ascontiguousarray(a),
+                                    _i64(pm._starts), _i64(pm._present), P, lo, hi)
+        return lo.reshape(lead + (pm.n_outputs,)), hi.reshape(lead + (pm.n_outputs,))
     Mlo = np.ones(lead + (pm.n_monomials,))
     Mhi = np.ones(lead + (pm.n_monomials,))
     for idx, parent, var in pm.levels:
         Mlo[..., idx], Mhi[..., idx] = _mul(Mlo[..., parent], Mhi[..., parent], p[..., var], p[..., var])
-    a = np.real(pm._t_coef)
-    if np.any(a != np.round(a)) or np.any(np.abs(a) >= 2**53):
-        raise ValueError("certification expects integer coefficients in the parameter polynomials")
     # integer coefficient x interval: the products are rounded, so widen them
     tlo, thi = _mul(a, a, Mlo[..., pm._t_mono], Mhi[..., pm._t_mono])
     lo = np.zeros(lead + (pm.n_outputs,))
@@ -228,6 +265,25 @@ class IntervalEvaluator:
                 lo, hi = lo[0], hi[0]
         self.clo, self.chi = lo[..., c.term_order], hi[..., c.term_order]
         self.c = c
+        self._plan = None
+
+    def plan(self) -> dict:
+        """The system's index arrays as the C kernel takes them (made once per evaluator)."""
+        if self._plan is None:
+            c = self.c
+            self._plan = {"tree": _tree(c.levels, c.n_monomials), "term_mono": _i64(c.term_mono),
+                          "eq_starts": _i64(c.eq_starts), "d_term": _i64(c.d_term),
+                          "d_factor": np.ascontiguousarray(c.d_factor, dtype=float), "d_mono": _i64(c.d_mono),
+                          "d_starts": _i64(c.d_starts), "d_targets": _i64(c.d_targets),
+                          "clo": np.ascontiguousarray(np.atleast_2d(self.clo)),
+                          "chi": np.ascontiguousarray(np.atleast_2d(self.chi))}
+        return self._plan
+
+    def _row_index(self, rows, m: int) -> np.ndarray:
+        """The coefficient row of each of m points, for the C kernel."""
+        if self.clo.ndim == 1:
+            return np.zeros(m, dtype=np.int64)
+        return _i64(np.arange(m) if rows is None else rows)
 
     def _coefficients(self, rows):
         if self.clo.ndim == 1 or rows is None:
@@ -242,6 +298,20 @@ class IntervalEvaluator:
         for idx, parent, var in c.levels:
             Mlo[..., idx], Mhi[..., idx] = _mul(Mlo[..., parent], Mhi[..., parent], lo[..., var], hi[..., var])
         return Mlo, Mhi
+
+    def YF(self, x, Y, rows=None):
+        """An enclosure of Y F(x~) at the points x~ (m, n) for float matrices Y (m, n, n):
+        F enclosed at each point (:meth:`F`), times Y, summed (:func:`_scale`, :func:`_sum_last`)."""
+        if _certkernels is None:
+            flo, fhi = self.F(x, x, rows)
+            return _sum_last(*_scale(Y, flo[:, None, :], fhi[:, None, :]))
+        P = self.plan()
+        m, n = Y.shape[0], Y.shape[1]
+        yflo, yfhi = np.empty((m, n)), np.empty((m, n))
+        _certkernels.residual_times(*P["tree"], P["term_mono"], P["eq_starts"], np.ascontiguousarray(x, dtype=float),
+                                    P["clo"], P["chi"], self._row_index(rows, m), np.ascontiguousarray(Y, dtype=float),
+                                    yflo, yfhi)
+        return yflo, yfhi
 
     def F(self, lo, hi, rows=None):
         c = self.c
@@ -300,6 +370,51 @@ def _inverses(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return Y, ok
 
 
+def _krawczyk_step(ev: IntervalEvaluator, xl, Y, yflo, yfhi, rho: float, rows):
+    """One radius of :func:`krawczyk_batch` for the points xl (m, n): the box X of relative
+    radius rho, K(X) = x~ - Y F(x~) + (I - Y F'(X)) (X - x~) enclosed, and the test.
+    Returns (Xlo, Xhi, K(X) inside X, max width(K) / width(X)), one row per point."""
+    n = xl.shape[1]
+    r = _up(rho * (1.0 + np.abs(xl)))
+    Xlo, Xhi = _down(xl - r), _up(xl + r)
+    Jlo, Jhi = ev.J(Xlo, Xhi, rows)
+    YJlo, YJhi = _float_times_interval_matrix(Y, Jlo, Jhi)
+    # I - Y J(X)
+    I = np.eye(n)
+    Mlo, Mhi = _down(I - YJhi), _up(I - YJlo)
+    # (X - x~)
+    dlo, dhi = _down(Xlo - xl), _up(Xhi - xl)
+    qlo, qhi = _mul(Mlo, Mhi, dlo[:, None, :], dhi[:, None, :])
+    slo, shi = _sum_last(qlo, qhi)
+    # K = x~ - Y F(x~) + (I - Y J)(X - x~)
+    klo = _down(_down(xl - yfhi) + slo)
+    khi = _up(_up(xl - yflo) + shi)
+    inside = np.all(klo > Xlo, axis=1) & np.all(khi < Xhi, axis=1)
+    contraction = np.max((khi - klo) / (Xhi - Xlo), axis=1)
+    return Xlo, Xhi, inside, contraction
+
+
+def _krawczyk_step_compiled(ev: IntervalEvaluator, xl, Y, yflo, yfhi, rho: float, rows):
+    """:func:`_krawczyk_step` with the interval arithmetic in C (``_certkernels``): the box
+    and the Jacobian over it in midpoint-radius form, the products of
+    :func:`_float_times_interval_matrix` in BLAS (:func:`_products`), then K(X) and the test."""
+    P = ev.plan()
+    m, n = xl.shape
+    xl = np.ascontiguousarray(xl, dtype=float)
+    Xlo, Xhi = np.empty((m, n)), np.empty((m, n))
+    c, abs_c, r = (np.empty((m, n, n)) for _ in range(3))
+    _certkernels.jacobian_box(*P["tree"], P["d_term"], P["d_factor"], P["d_mono"], P["d_starts"], P["d_targets"], xl,
+                              np.array([rho], dtype=float), P["clo"], P["chi"], ev._row_index(rows, m), Xlo, Xhi,
+                              c, abs_c, r)
+    C, P1, P2 = _products(Y, c, abs_c, r)
+    inside = np.empty(m, dtype=np.uint8)
+    contraction = np.empty(m)
+    _certkernels.krawczyk_test(xl, Xlo, Xhi, np.ascontiguousarray(yflo), np.ascontiguousarray(yfhi),
+                               np.ascontiguousarray(C), np.ascontiguousarray(P1), np.ascontiguousarray(P2),
+                               np.array([float(_gamma(n + 2))]), inside, contraction)
+    return Xlo, Xhi, inside.astype(bool), contraction
+
+
 def krawczyk_batch(
     system: System,
     X,
@@ -333,31 +448,14 @@ def krawczyk_batch(
     rows = todo if per_row else None
     x = X[todo]
     Y = Y[todo]
-    flo, fhi = ev.F(x, x, rows)
-    # Y F(x~)
-    ylo, yhi = _scale(Y, flo[:, None, :], fhi[:, None, :])
-    yflo, yfhi = _sum_last(ylo, yhi)
-    I = np.eye(n)
+    yflo, yfhi = ev.YF(x, Y, rows)  # Y F(x~)
     live = np.arange(todo.size)
     for rho in radii:
         if live.size == 0:
             break
-        xl = x[live]
-        r = _up(rho * (1.0 + np.abs(xl)))
-        Xlo, Xhi = _down(xl - r), _up(xl + r)
-        Jlo, Jhi = ev.J(Xlo, Xhi, None if rows is None else rows[live])
-        YJlo, YJhi = _float_times_interval_matrix(Y[live], Jlo, Jhi)
-        # I - Y J(X)
-        Mlo, Mhi = _down(I - YJhi), _up(I - YJlo)
-        # (X - x~)
-        dlo, dhi = _down(Xlo - xl), _up(Xhi - xl)
-        qlo, qhi = _mul(Mlo, Mhi, dlo[:, None, :], dhi[:, None, :])
-        slo, shi = _sum_last(qlo, qhi)
-        # K = x~ - Y F(x~) + (I - Y J)(X - x~)
-        klo = _down(_down(xl - yfhi[live]) + slo)
-        khi = _up(_up(xl - yflo[live]) + shi)
-        inside = np.all(klo > Xlo, axis=1) & np.all(khi < Xhi, axis=1)
-        contraction = np.max((khi - klo) / (Xhi - Xlo), axis=1)
+        step = _krawczyk_step if _certkernels is None else _krawczyk_step_compiled
+        Xlo, Xhi, inside, contraction = step(ev, x[live], Y[live], yflo[live], yfhi[live], rho,
+                                             None if rows is None else rows[live])
         for j, i in enumerate(live):
             out[todo[i]] = Certificate(bool(inside[j]), rho, Xlo[j], Xhi[j], float(contraction[j]),
                                        "K(X) lies inside X: a unique root in the box" if inside[j] else "K(X) is not inside X")
