@@ -301,6 +301,12 @@ def condition_numbers(J: np.ndarray) -> np.ndarray:
     return cond
 
 
+#: points per block of :func:`newton_test`: a block's arrays (its coefficients, Jacobians,
+#: monomials; about 1.6 MB for the 2R system) stay in the cache instead of streaming
+#: through memory; the points are independent, so the blocks change no result
+NEWTON_BLOCK = 512
+
+
 def newton_test(
     system: System,
     x0: np.ndarray,
@@ -318,15 +324,29 @@ def newton_test(
 
     A point stops iterating once it has passed (after one more correction, so that x
     carries double-double accuracy), or when a correction is not finite or exceeds
-    1e8 (relative; it is no root).
+    1e8 (relative; it is no root). The points go through in blocks of
+    :data:`NEWTON_BLOCK` (row by row, so the same results).
     """
-    from .tracker import solve_batch
-
     ev = evaluator or ExtendedEvaluator(system, p)
     x0 = np.array(np.atleast_2d(x0), dtype=complex)
+    N = x0.shape[0]
+    parts = [_newton_block(system, ev, x0[a:a + NEWTON_BLOCK], np.arange(a, min(N, a + NEWTON_BLOCK)), iterations,
+                           step_tol, contraction) for a in range(0, max(N, 1), NEWTON_BLOCK)]
+    if len(parts) == 1:
+        return parts[0]
+    fields = ("x", "x_lo", "steps", "converged", "residual", "backward_error", "condition", "moved")
+    return NewtonTest(**{f: np.concatenate([getattr(q, f) for q in parts]) for f in fields},
+                      exact_coefficients=ev.exact_coefficients)
+
+
+def _newton_block(system: System, ev: ExtendedEvaluator, x0: np.ndarray, rows: np.ndarray, iterations: int,
+                  step_tol: float, contraction: float) -> NewtonTest:
+    """:func:`newton_test` for the points x0, rows ``rows`` of the evaluator ``ev``."""
+    from .tracker import solve_batch
+
     N, n = x0.shape
     x = cdd(x0)
-    coef = ev.coefficients_double()
+    coef = ev.coefficients_double(rows)
     steps = np.full((N, iterations), np.nan)
     converged = np.zeros(N, dtype=bool)
     extra = np.zeros(N, dtype=bool)  # passed: one more correction, then stop
@@ -335,9 +355,9 @@ def newton_test(
         if live.size == 0:
             break
         xl = _take(x, live, axis=0)
-        F = cdd_to_complex(ev.residual(xl, live))
+        F = cdd_to_complex(ev.residual(xl, rows[live]))
         xd = cdd_to_complex(xl)
-        J = system.jacobian_terms(xd, ev.coefficients_double(live))
+        J = system.jacobian_terms(xd, ev.coefficients_double(rows[live]))
         dx, ok = solve_batch(J, -F[..., None])
         dx = dx[..., 0]
         with np.errstate(invalid="ignore", over="ignore"):
@@ -357,7 +377,7 @@ def newton_test(
         live = live[~stop]
     xd = cdd_to_complex(x)
     xlo = ((x[0] - xd.real) + x[1]) + 1j * ((x[2] - xd.imag) + x[3])
-    F = ev.residual(x)
+    F = ev.residual(x, rows)
     Fd = np.abs(cdd_to_complex(F))
     scale = term_scale(system, xd, coef)
     with np.errstate(divide="ignore", invalid="ignore"):
