@@ -297,12 +297,12 @@ def run_paths_batch(system: System, p: np.ndarray, hom, S: np.ndarray, gidx, o: 
     eg["retried"] = np.zeros(Npaths, dtype=bool)
     paths = list(_classify(system, p, S, eg, gidx, hidx, o, local))
 
-    def per_instance(k):
-        ps = tuple(paths[bounds[k]:bounds[k + 1]])
-        sols = _merge(ps, o.duplicate_tol)
-        return ps, sols, _collisions(sols, symmetries, o.duplicate_tol)
+    def per_instance(ks):  # (paths, solutions, collisions) of the instances ks, merged and checked together
+        ps = [tuple(paths[bounds[k]:bounds[k + 1]]) for k in ks]
+        sols = _merge_batch(ps, o.duplicate_tol)
+        return list(zip(ps, sols, _collisions_batch(sols, symmetries, o.duplicate_tol)))
 
-    out = [per_instance(k) for k in range(len(sizes))]
+    out = per_instance(range(len(sizes)))
     again: list[int] = []
     redo: list[int] = []
     for k, (ps, _, collisions) in enumerate(out):
@@ -325,32 +325,54 @@ def run_paths_batch(system: System, p: np.ndarray, hom, S: np.ndarray, gidx, o: 
         again_paths = _classify(system, p[rows], S[rows], sub_eg, gidx, hidx, o, local[rows])
         for i, q in zip(rows, again_paths):
             paths[i] = q
-        for k in redo:
-            out[k] = per_instance(k)
+        for k, again_k in zip(redo, per_instance(redo)):
+            out[k] = again_k
     return out
 
 
 def _collisions(sols: Sequence[Solution], symmetries: Sequence, tol: float) -> tuple[tuple[int, ...], ...]:
     """Groups of paths that ended on one regular solution, or (with ``symmetries``) on
     symmetric copies of one: path jumps."""
-    reg = [s for s in sols if s.fate == REGULAR]
-    groups = [set(s.path_indices) for s in reg if s.multiplicity > 1]
-    if symmetries and len(reg) > 1:
-        X = np.array([s.x for s in reg])
-        scale = 1.0 + np.max(np.abs(X), axis=1)
+    return _collisions_batch([sols], symmetries, tol)[0]
+
+
+def _padded(rows: list, counts: Sequence[int], fill) -> np.ndarray:
+    """The rows (sum(counts), n) of several instances as an array (instances, max count,
+    n), each instance's rows first, the rest ``fill``."""
+    B, S = len(counts), max(counts, default=0)
+    out = np.full((B, S) + rows.shape[1:], fill, dtype=rows.dtype)
+    b = np.repeat(np.arange(B), counts)
+    out[b, np.arange(len(b)) - np.repeat(np.cumsum(counts) - counts, counts)] = rows
+    return out
+
+
+def _collisions_batch(sols_list: Sequence[Sequence[Solution]], symmetries: Sequence, tol: float) -> list:
+    """:func:`_collisions` of several instances' solutions: the distances between each
+    instance's regular solutions and their symmetric copies in one array operation (the
+    instances padded with NaN, which is near nothing), the groups instance by instance."""
+    regs = [[s for s in sols if s.fate == REGULAR] for sols in sols_list]
+    groups = [[set(s.path_indices) for s in reg if s.multiplicity > 1] for reg in regs]
+    counts = [len(reg) for reg in regs]
+    if symmetries and max(counts, default=0) > 1:
+        flat = np.array([s.x for reg in regs for s in reg])
+        X = _padded(flat, counts, np.nan)
+        scale = 1.0 + np.max(np.abs(X), axis=2)
         for f in symmetries:
-            Y = f(X) if getattr(f, "rowwise", False) else np.array([f(x) for x in X])
-            d = np.max(np.abs(Y[:, None, :] - X[None, :, :]), axis=2)
-            for a, b in zip(*np.nonzero(d <= tol * scale[:, None])):
+            Y = _padded(f(flat) if getattr(f, "rowwise", False) else np.array([f(x) for x in flat]), counts, np.nan)
+            d = np.max(np.abs(Y[:, :, None, :] - X[:, None, :, :]), axis=3)
+            for k, a, b in zip(*np.nonzero(d <= tol * scale[:, :, None])):
                 if a != b:
-                    groups.append(set(reg[a].path_indices) | set(reg[b].path_indices))
-    merged: list[set] = []
-    for g in groups:
-        for m in [m for m in merged if m & g]:
-            g |= m
-            merged.remove(m)
-        merged.append(g)
-    return tuple(tuple(sorted(g)) for g in merged)
+                    groups[k].append(set(regs[k][a].path_indices) | set(regs[k][b].path_indices))
+    out = []
+    for gs in groups:
+        merged: list[set] = []
+        for g in gs:
+            for m in [m for m in merged if m & g]:
+                g |= m
+                merged.remove(m)
+            merged.append(g)
+        out.append(tuple(tuple(sorted(g)) for g in merged))
+    return out
 
 
 def _tighter(t: TrackerOptions) -> TrackerOptions:
@@ -538,21 +560,36 @@ def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions, index
 
 def _merge(paths: Sequence[PathResult], tol: float) -> tuple[Solution, ...]:
     """Cluster the finite endpoints: each cluster becomes one Solution."""
-    fin = [p for p in paths if p.is_finite]
+    return _merge_batch([paths], tol)[0]
+
+
+def _merge_batch(instances: Sequence[Sequence[PathResult]], tol: float) -> list[tuple[Solution, ...]]:
+    """:func:`_merge` for the paths of several instances: every pairwise distance of each
+    instance's finite endpoints in one array operation (D[k, a, b] = max |x_b - x_a|, the
+    instances padded with NaN), then the clusters instance by instance."""
+    fins = [[p for p in paths if p.is_finite] for paths in instances]
+    counts = [len(fin) for fin in fins]
+    if max(counts, default=0) == 0:
+        return [() for _ in fins]
+    X = _padded(np.array([p.solution for fin in fins for p in fin]), counts, np.nan)
+    D = np.max(np.abs(X[:, None, :, :] - X[:, :, None, :]), axis=3)
+    near = (D <= tol * (1.0 + np.max(np.abs(X), axis=2))[:, :, None]).tolist()
+    return [_clusters(fin, near_k) for fin, near_k in zip(fins, near)]
+
+
+def _clusters(fin: list[PathResult], near: list) -> tuple[Solution, ...]:
+    """The Solutions of one instance's finite endpoints ``fin``: each endpoint not yet
+    taken with the later ones near it (``near[a][b]``)."""
     used = [False] * len(fin)
     out = []
-    if fin:  # every pairwise distance at once: D[a, b] = max |x_b - x_a|
-        X = np.array([p.solution for p in fin])
-        D = np.max(np.abs(X[None, :, :] - X[:, None, :]), axis=2)
-        near = D <= tol * (1.0 + np.max(np.abs(X), axis=1))[:, None]
     for a in range(len(fin)):
         if used[a]:
             continue
         members = [a]
         used[a] = True
-        for b in np.nonzero(near[a, a + 1:])[0] + a + 1:
-            if not used[b]:
-                members.append(int(b))
+        for b in range(a + 1, len(fin)):
+            if near[a][b] and not used[b]:
+                members.append(b)
                 used[b] = True
         ms = [fin[k] for k in members]
         best = min(ms, key=lambda q: q.residual)
