@@ -440,18 +440,8 @@ class Mechanism:
         """The copy of this mechanism under the sign convention (F . W1 > 0, F's
         component of largest magnitude positive). When the axes are perpendicular
         (|F . W1| < ``PERPENDICULAR_TOL``) the sign of F . W1 is noise, and W1's
-        component of largest magnitude is made positive instead."""
-        F = self.F / np.linalg.norm(self.F)
-        W = self.W1 / np.linalg.norm(self.W1)
-        k = int(np.argmax(np.abs(F)))
-        if F[k] < 0:
-            F = -F
-        c = float(np.dot(F, W))
-        if abs(c) < PERPENDICULAR_TOL:
-            if W[int(np.argmax(np.abs(W)))] < 0:
-                W = -W
-        elif c < 0:
-            W = -W
+        component of largest magnitude is made positive instead (:func:`canonical_axes`)."""
+        F, W = canonical_axes(self.F, self.W1)
         return Mechanism(F=F, B=self.B, W1=W, P1=self.P1, T1=self.T1)
 
     def bennett_partner_check(self, other: "Mechanism") -> dict:
@@ -475,6 +465,24 @@ class Mechanism:
             "fixed_axes": (d_fixed, a_fixed),
             "moving_axes": (d_moving, a_moving),
         }
+
+
+def canonical_axes(F: np.ndarray, W1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The axes of :meth:`Mechanism.canonical` from the float 3-vectors F and W1: both
+    normalized, F's component of largest magnitude positive, then F . W1 > 0 (or, when
+    |F . W1| < ``PERPENDICULAR_TOL``, W1's component of largest magnitude positive)."""
+    F = F / np.linalg.norm(F)
+    W = W1 / np.linalg.norm(W1)
+    k = int(np.argmax(np.abs(F)))
+    if F[k] < 0:
+        F = -F
+    c = float(np.dot(F, W))
+    if abs(c) < PERPENDICULAR_TOL:
+        if W[int(np.argmax(np.abs(W)))] < 0:
+            W = -W
+    elif c < 0:
+        W = -W
+    return F, W
 
 
 def random_mechanism(

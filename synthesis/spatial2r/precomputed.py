@@ -43,8 +43,16 @@ def sign_copy(x: np.ndarray, sF: int, sW: int) -> np.ndarray:
     return y
 
 
+#: the sign copies as factors of the unknowns, one row per entry of SIGNS
+_SIGN_FACTORS = np.array([[a] * 3 + [1] * 3 + [b] * 3 + [1] * 3 for a, b in SIGNS], dtype=float)
+
+
 def sign_orbit(x: np.ndarray) -> np.ndarray:
-    """The four sign copies of a solution, (4, 12)."""
+    """The four sign copies of a solution, (4, 12). For a real x they are x times the
+    factors ±1 of each copy (exact: the same bits as :func:`sign_copy`)."""
+    x = np.asarray(x)
+    if x.dtype == float and x.shape == (12,):
+        return x * _SIGN_FACTORS
     return np.array([sign_copy(x, a, b) for a, b in SIGNS])
 
 

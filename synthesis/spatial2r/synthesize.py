@@ -33,7 +33,7 @@ from ..homotopy.parameter import solve_parameter_batch
 from ..poses import Pose, as_poses
 from .degenerate import check_pose_set
 from .equations import GROUPS, UNKNOWNS, displacement_parameters
-from .mechanism import PERPENDICULAR_TOL, Mechanism, cross3, joint_angles_batch
+from .mechanism import PERPENDICULAR_TOL, Mechanism, canonical_axes, cross3, joint_angles_batch
 from .precomputed import (SIGNS, displacement_quaternions, family_point, load_start, rotation_paths, sign_copy,
                           sign_orbit)
 
@@ -525,6 +525,7 @@ def _stages(system, inst: _Instance, result, method: str, seed: int, options: So
     fell_back = False
     notes: list[str] = []
     full = detour = None
+    bad = bad_detour = ()  # the paths of the parameter runs that failed or jumped
     if method == "parameter":
         bad = _bad_paths(result)
         if bad:  # all orbits along another path, through a random complex member of the family
@@ -535,10 +536,11 @@ def _stages(system, inst: _Instance, result, method: str, seed: int, options: So
             notes.append(f"parameter paths {list(bad)} failed or jumped on the direct path; all six orbits were "
                          "tracked again through a random complex member of the family (the paths to the target "
                          "differ, so the orbits may arrive in another order), and the orbits of both runs are kept")
-            if _bad_paths(detour):
+            bad_detour = _bad_paths(detour)
+            if bad_detour:
                 fell_back = True
                 full = solve(system, parameter_values=params, groups=GROUPS, seed=seed, options=options)
-                notes.append(f"the detour too had failed or jumping paths {list(_bad_paths(detour))}; the full "
+                notes.append(f"the detour too had failed or jumping paths {list(bad_detour)}; the full "
                              "264-path solve supplies the orbits neither run reached, the others are kept")
     else:
         result = full = solve(system, parameter_values=params, groups=GROUPS, seed=seed, options=options)
@@ -553,10 +555,9 @@ def _stages(system, inst: _Instance, result, method: str, seed: int, options: So
         cands.append((x, copies, idx, sol))
 
     if method == "parameter":
-        for run in (result, detour):
+        for run, skip in ((result, set(bad)), (detour, set(bad_detour))):
             if run is None:
                 continue
-            skip = set(_bad_paths(run))
             for sol in run.solutions:
                 if sol.fate == "regular" and sol.is_real and not skip & set(sol.path_indices):
                     add(sol.x.real, set(SIGNS), sol.path_indices, sol)  # one path stands for its orbit
@@ -570,8 +571,8 @@ def _stages(system, inst: _Instance, result, method: str, seed: int, options: So
     ps, L, origin = inst.poses, inst.L, inst.origin
     found: list[dict] = []
     for x, copies, idx, sol in cands:
-        F, B, W, P = x[0:3], x[3:6] * L + origin, x[6:9], x[9:12] * L + origin
-        mech = Mechanism(F=F, B=B, W1=W, P1=P, T1=ps[0].matrix).canonical()
+        F, W = canonical_axes(np.array(x[0:3]), np.array(x[6:9]))  # Mechanism(...).canonical() without the first object
+        mech = Mechanism(F=F, B=x[3:6] * L + origin, W1=W, P1=x[9:12] * L + origin, T1=ps[0].matrix)
         for other in found:
             if same_dyad(mech, other["mech"], L, origin):
                 other["copies"] |= copies
