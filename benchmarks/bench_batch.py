@@ -10,8 +10,11 @@ forward kinematics (seeded: triple k comes from ``default_rng([2026, k])``). In 
 * `phc -b` (PHCpack's blackbox solver) on the seed-002 system, scaled as the solver
   scales it: seconds per solve (one triple: PHCpack has no batch mode);
 * throughput: N triples by ``synthesize_batch`` on --workers processes (each process
-  solves its share in chunks of --chunk), wall clock from the first task to the last
-  result, the pool started and warmed up before (imports and one-time set-up done);
+  solves its share in chunks of --chunk), wall clock from the first solve's start to
+  the last one's end (making the random triples and checking the answers against the
+  generating mechanisms are not solving; the time from submitting to the last result,
+  which includes them, is printed beside), the pool started and warmed up before
+  (imports and one-time set-up done);
 * the one-by-one loop: ``synthesize`` called on each of --one-by-one triples, in a loop,
   on the same number of processes;
 * time per solve against the batch size N (--sizes), batched on the pool;
@@ -71,11 +74,14 @@ def _summary(ks, results, gen) -> dict:
 
 
 def solve_chunk(task) -> dict:
-    """Worker: build the triples ks (not timed), solve them in batches of ``chunk`` (timed)."""
+    """Worker: build the triples ks (not timed), solve them in batches of ``chunk`` (timed:
+    the process time of the solves, and their start and end on the wall clock, which all
+    processes share)."""
     ks, chunk, mode = task
     from synthesis.spatial2r import synthesize, synthesize_batch
 
     gen = [triple(k) for k in ks]
+    w0 = time.time()
     t0 = time.perf_counter()
     if mode == "batch":
         results = []
@@ -84,8 +90,10 @@ def solve_chunk(task) -> dict:
     else:
         results = [synthesize(p) for _, p in gen]
     dt = time.perf_counter() - t0
+    w1 = time.time()
     s = _summary(ks, results, [m for m, _ in gen])
     s["seconds"] = dt
+    s["span"] = (w0, w1)
     return s
 
 
@@ -98,12 +106,15 @@ def warm(_=None) -> int:
 
 def run_pool(ex, ks, workers: int, chunk: int, mode: str) -> tuple[float, dict]:
     """Solve the triples ks on the pool: one task per worker (its share, in chunks).
-    Returns (wall seconds, merged summary)."""
+    Returns (wall seconds from the first solve's start to the last one's end, merged
+    summary; its "round_trip" is the time from submitting the tasks to the last result,
+    which includes making the random triples and checking the answers)."""
     shares = [list(ks[i::workers]) for i in range(workers)] if len(ks) >= workers else [list(ks)]
     t0 = time.perf_counter()
     parts = list(ex.map(solve_chunk, [(s, chunk, mode) for s in shares if s]))
-    wall = time.perf_counter() - t0
-    total = {"n": 0, "found": 0, "mechanisms": 0, "uncertified": [], "detour": 0, "full": 0, "paths": 0,
+    round_trip = time.perf_counter() - t0
+    wall = max(p["span"][1] for p in parts) - min(p["span"][0] for p in parts)
+    total = {"round_trip": round_trip, "n": 0, "found": 0, "mechanisms": 0, "uncertified": [], "detour": 0, "full": 0, "paths": 0,
              "cpu_seconds": 0.0}
     for p in parts:
         for key in ("n", "found", "mechanisms", "detour", "full", "paths"):
@@ -171,7 +182,8 @@ def main(argv=None) -> int:
           f"{ratio(1 / rate_1):>11s}{'1x':>15s}   ({args.one_by_one} triples in {wall_1:.1f} s)")
     print(f"{f'synthesize_batch, {args.workers} processes, N = {args.n}':44s}{1 / rate_b:12.5f}{rate_b:11.1f}"
           f"{ratio(1 / rate_b):>11s}{f'{rate_b / rate_1:.1f}x':>15s}   ({wall_b:.1f} s wall, "
-          f"{sb['cpu_seconds']:.1f} s in the workers' solves)")
+          f"{sb['cpu_seconds']:.1f} s in the workers' solves; {sb['round_trip']:.1f} s with making the triples "
+          "and checking the answers)")
     print("\ntime per solve against N (batched, same pool):")
     for N, t in sorted(per_n):
         print(f"  N = {N:7d}: {t * 1e3:8.3f} ms per solve ({1 / t:8.1f} solves/s)")
