@@ -59,6 +59,7 @@ typedef struct {
     Py_ssize_t n, n_q;
     int64_t *q_row, *q_col;
     cplx *q_val;
+    int64_t *q_rowptr; /* (nx + 1,): the entries of Q's row r are q_rowptr[r] .. q_rowptr[r + 1] - 1 */
 } Plan;
 
 static void plan_free(PyObject *cap) {
@@ -69,7 +70,7 @@ static void plan_free(PyObject *cap) {
                        (void **)&P->xl_idx, (void **)&P->xl_parent, (void **)&P->xl_var, (void **)&P->term_coef,
                        (void **)&P->term_mono, (void **)&P->eq_starts, (void **)&P->d_coef, (void **)&P->d_factor,
                        (void **)&P->d_mono, (void **)&P->d_starts, (void **)&P->d_targets, (void **)&P->q_row,
-                       (void **)&P->q_col, (void **)&P->q_val};
+                       (void **)&P->q_col, (void **)&P->q_val, (void **)&P->q_rowptr};
     for (size_t k = 0; k < sizeof(fields) / sizeof(fields[0]); k++) free(*fields[k]);
     free(P);
 }
@@ -153,6 +154,25 @@ static PyObject *make_plan(PyObject *self, PyObject *args) {
     P->n_xmono = 1;
     for (Py_ssize_t k = 0; k < P->n_xlev; k++)
         if (P->xl_idx[k] + 1 > P->n_xmono) P->n_xmono = P->xl_idx[k] + 1;
+    /* Q's entries by row (make_plan's triplets come row by row, as numpy's nonzero gives them) */
+    P->q_rowptr = calloc((size_t)P->nx + 1, sizeof(int64_t));
+    if (!P->q_rowptr) {
+        PyErr_NoMemory();
+        goto fail;
+    }
+    for (Py_ssize_t q = 0; q < P->n_q; q++) {
+        if (P->q_row[q] < 0 || P->q_row[q] >= P->nx || (q > 0 && P->q_row[q] < P->q_row[q - 1])) {
+            PyErr_SetString(PyExc_ValueError, "kernel plan: the tangent basis's entries must come row by row");
+            goto fail;
+        }
+        P->q_rowptr[P->q_row[q] + 1]++;
+    }
+    for (Py_ssize_t r = 0; r < P->nx; r++) P->q_rowptr[r + 1] += P->q_rowptr[r];
+    for (Py_ssize_t g = 1; g < P->n_dgroups; g++)
+        if (P->d_targets[g] <= P->d_targets[g - 1]) {
+            PyErr_SetString(PyExc_ValueError, "kernel plan: the Jacobian's entries must come in increasing order");
+            goto fail;
+        }
     P->n_out = 0;
     for (Py_ssize_t k = 0; k < P->n_terms; k++)
         if (P->term_coef[k] + 1 > P->n_out) P->n_out = P->term_coef[k] + 1;
@@ -279,12 +299,12 @@ static inline __attribute__((always_inline)) void lu_solve_lanes(cv *A, cv *B, P
 
 /* the workspace of one group of lanes */
 typedef struct {
-    cv *p, *dp, *den, *dden, *Mp, *dMp, *cf, *dcf, *Mx, *H, *Hs, *J, *A, *Bm;
+    cv *p, *dp, *den, *dden, *Mp, *dMp, *cf, *dcf, *Mx, *H, *Hs, *A, *Bm;
 } Work;
 
 static size_t work_words(const Plan *P) {
     return (size_t)(2 * P->n_p + 2 * P->p_groups + 2 * P->n_pmono + 2 * P->n_out + P->n_xmono + 2 * P->n_eq +
-                    P->n_eq * P->nx + P->n_eq * P->n + 2 * P->n);
+                    P->n_eq * P->n + 2 * P->n);
 }
 
 static Work work_split(const Plan *P, cv *w) {
@@ -300,8 +320,7 @@ static Work work_split(const Plan *P, cv *w) {
     W.Mx = W.dcf + P->n_out;
     W.H = W.Mx + P->n_xmono;
     W.Hs = W.H + P->n_eq;
-    W.J = W.Hs + P->n_eq;
-    W.A = W.J + P->n_eq * P->nx;
+    W.A = W.Hs + P->n_eq;
     W.Bm = W.A + P->n_eq * P->n;
     return W;
 }
@@ -378,7 +397,7 @@ static inline __attribute__((always_inline)) void linearized_lanes(const Plan *P
     const int need_h = newton, need_t = (!newton) || want_v;
     const Py_ssize_t k = (newton && want_v) ? 2 : 1;
     const cv *cf = W->cf, *dcf = W->dcf;
-    cv *Mx = W->Mx, *H = W->H, *Hs = W->Hs, *J = W->J, *A = W->A, *Bm = W->Bm;
+    cv *Mx = W->Mx, *H = W->H, *Hs = W->Hs, *A = W->A, *Bm = W->Bm;
     /* monomials of X, H, H_s, the Jacobian */
     Mx[0] = cv_one();
     for (Py_ssize_t l = 0; l < P->n_xlev; l++) {
@@ -396,24 +415,20 @@ static inline __attribute__((always_inline)) void linearized_lanes(const Plan *P
         H[e] = h;
         Hs[e] = hs;
     }
-    for (Py_ssize_t q = 0; q < ne * nx; q++) J[q] = cv_zero();
+    /* A = J Q without J: each entry J[e, v] (its terms summed), times row v of Q, into row e of A.
+     * The entries come in increasing (e, v), so every A[e, c] sums its products in the order of
+     * the product J Q (the entries of J that have no terms would add products with zero) */
+    for (Py_ssize_t q = 0; q < ne * n; q++) A[q] = cv_zero();
     for (Py_ssize_t g = 0; g < P->n_dgroups; g++) {
         Py_ssize_t a = P->d_starts[g], b = (g + 1 < P->n_dgroups) ? P->d_starts[g + 1] : P->n_d;
         cv acc = cv_zero();
         for (Py_ssize_t t = a; t < b; t++)
             acc = cv_add(acc, cv_mul(cv_scale(cf[P->d_coef[t]], P->d_factor[t]), Mx[P->d_mono[t]]));
-        J[P->d_targets[g]] = acc;
-    }
-    /* A = J Q */
-    for (Py_ssize_t q = 0; q < ne * n; q++) A[q] = cv_zero();
-    for (Py_ssize_t q = 0; q < P->n_q; q++) {
-        int64_t rw = P->q_row[q], col = P->q_col[q];
-        cv qv = cv_zero();
-        for (int l = 0; l < LANES; l++) {
-            qv.r[l] = creal(P->q_val[q]);
-            qv.i[l] = cimag(P->q_val[q]);
+        int64_t e = P->d_targets[g] / nx, v = P->d_targets[g] % nx;
+        for (int64_t q = P->q_rowptr[v]; q < P->q_rowptr[v + 1]; q++) {
+            cv qv = {(v4){0.0} + creal(P->q_val[q]), (v4){0.0} + cimag(P->q_val[q])};
+            A[e * n + P->q_col[q]] = cv_add(A[e * n + P->q_col[q]], cv_mul(acc, qv));
         }
-        for (Py_ssize_t e = 0; e < ne; e++) A[e * n + col] = cv_add(A[e * n + col], cv_mul(J[e * nx + rw], qv));
     }
     /* right-hand sides, Gaussian elimination (each lane its own pivots), dX = Q y */
     for (Py_ssize_t e = 0; e < ne; e++) {
