@@ -299,12 +299,12 @@ static inline __attribute__((always_inline)) void lu_solve_lanes(cv *A, cv *B, P
 
 /* the workspace of one group of lanes */
 typedef struct {
-    cv *p, *dp, *den, *dden, *Mp, *dMp, *cf, *dcf, *Mx, *H, *Hs, *A, *Bm;
+    cv *p, *dp, *den, *dden, *Mp, *dMp, *cf, *dcf, *Mx, *A, *Bm;
 } Work;
 
 static size_t work_words(const Plan *P) {
-    return (size_t)(2 * P->n_p + 2 * P->p_groups + 2 * P->n_pmono + 2 * P->n_out + P->n_xmono + 2 * P->n_eq +
-                    P->n_eq * P->n + 2 * P->n);
+    return (size_t)(2 * P->n_p + 2 * P->p_groups + 2 * P->n_pmono + 2 * P->n_out + P->n_xmono + P->n_eq * P->n +
+                    2 * P->n);
 }
 
 static Work work_split(const Plan *P, cv *w) {
@@ -318,9 +318,7 @@ static Work work_split(const Plan *P, cv *w) {
     W.cf = W.dMp + P->n_pmono;
     W.dcf = W.cf + P->n_out;
     W.Mx = W.dcf + P->n_out;
-    W.H = W.Mx + P->n_xmono;
-    W.Hs = W.H + P->n_eq;
-    W.A = W.Hs + P->n_eq;
+    W.A = W.Mx + P->n_xmono;
     W.Bm = W.A + P->n_eq * P->n;
     return W;
 }
@@ -397,13 +395,18 @@ static inline __attribute__((always_inline)) void linearized_lanes(const Plan *P
     const int need_h = newton, need_t = (!newton) || want_v;
     const Py_ssize_t k = (newton && want_v) ? 2 : 1;
     const cv *cf = W->cf, *dcf = W->dcf;
-    cv *Mx = W->Mx, *H = W->H, *Hs = W->Hs, *A = W->A, *Bm = W->Bm;
+    cv *Mx = W->Mx, *A = W->A, *Bm = W->Bm;
     /* monomials of X, H, H_s, the Jacobian */
     Mx[0] = cv_one();
     for (Py_ssize_t l = 0; l < P->n_xlev; l++) {
         int64_t v = P->xl_var[l];
         Mx[P->xl_idx[l]] = (P->xl_parent[l] == 0) ? Xv[v] : cv_mul(Mx[P->xl_parent[l]], Xv[v]);
     }
+    /* equation by equation (its coefficients stay in the cache): H_e, (H_s)_e, the right-hand
+     * sides, and row e of A = J Q without J: each entry J[e, v] (its terms summed) times row v
+     * of Q. The entries come in increasing (e, v), so every A[e, c] sums its products in the
+     * order of the product J Q (the entries of J that have no terms would add zeros). */
+    Py_ssize_t g = 0;
     for (Py_ssize_t e = 0; e < ne; e++) {
         Py_ssize_t a = P->eq_starts[e], b = (e + 1 < ne) ? P->eq_starts[e + 1] : P->n_terms;
         cv h = cv_zero(), hs = cv_zero();
@@ -412,33 +415,26 @@ static inline __attribute__((always_inline)) void linearized_lanes(const Plan *P
             if (need_h) h = cv_add(h, cv_mul(cf[P->term_coef[t]], mx));
             if (need_t) hs = cv_add(hs, cv_mul(dcf[P->term_coef[t]], mx));
         }
-        H[e] = h;
-        Hs[e] = hs;
-    }
-    /* A = J Q without J: each entry J[e, v] (its terms summed), times row v of Q, into row e of A.
-     * The entries come in increasing (e, v), so every A[e, c] sums its products in the order of
-     * the product J Q (the entries of J that have no terms would add products with zero) */
-    for (Py_ssize_t q = 0; q < ne * n; q++) A[q] = cv_zero();
-    for (Py_ssize_t g = 0; g < P->n_dgroups; g++) {
-        Py_ssize_t a = P->d_starts[g], b = (g + 1 < P->n_dgroups) ? P->d_starts[g + 1] : P->n_d;
-        cv acc = cv_zero();
-        for (Py_ssize_t t = a; t < b; t++)
-            acc = cv_add(acc, cv_mul(cv_scale(cf[P->d_coef[t]], P->d_factor[t]), Mx[P->d_mono[t]]));
-        int64_t e = P->d_targets[g] / nx, v = P->d_targets[g] % nx;
-        for (int64_t q = P->q_rowptr[v]; q < P->q_rowptr[v + 1]; q++) {
-            cv qv = {(v4){0.0} + creal(P->q_val[q]), (v4){0.0} + cimag(P->q_val[q])};
-            A[e * n + P->q_col[q]] = cv_add(A[e * n + P->q_col[q]], cv_mul(acc, qv));
-        }
-    }
-    /* right-hand sides, Gaussian elimination (each lane its own pivots), dX = Q y */
-    for (Py_ssize_t e = 0; e < ne; e++) {
         if (newton) {
-            Bm[e * k] = cv_sub(cv_zero(), H[e]);
-            if (want_v) Bm[e * k + 1] = cv_mul(cv_sub(cv_zero(), Hs[e]), dsv);
+            Bm[e * k] = cv_sub(cv_zero(), h);
+            if (want_v) Bm[e * k + 1] = cv_mul(cv_sub(cv_zero(), hs), dsv);
         } else {
-            Bm[e * k] = cv_mul(cv_sub(cv_zero(), Hs[e]), dsv);
+            Bm[e * k] = cv_mul(cv_sub(cv_zero(), hs), dsv);
+        }
+        for (Py_ssize_t c = 0; c < n; c++) A[e * n + c] = cv_zero();
+        for (; g < P->n_dgroups && P->d_targets[g] / nx == e; g++) {
+            Py_ssize_t ta = P->d_starts[g], tb = (g + 1 < P->n_dgroups) ? P->d_starts[g + 1] : P->n_d;
+            cv acc = cv_zero();
+            for (Py_ssize_t t = ta; t < tb; t++)
+                acc = cv_add(acc, cv_mul(cv_scale(cf[P->d_coef[t]], P->d_factor[t]), Mx[P->d_mono[t]]));
+            int64_t v = P->d_targets[g] % nx;
+            for (int64_t q = P->q_rowptr[v]; q < P->q_rowptr[v + 1]; q++) {
+                cv qv = {(v4){0.0} + creal(P->q_val[q]), (v4){0.0} + cimag(P->q_val[q])};
+                A[e * n + P->q_col[q]] = cv_add(A[e * n + P->q_col[q]], cv_mul(acc, qv));
+            }
         }
     }
+    /* Gaussian elimination (each lane its own pivots), dX = Q y */
     lu_solve_lanes(A, Bm, n, k, ok);
     for (Py_ssize_t j = 0; j < nx; j++) dxv[j] = vvv[j] = cv_zero();
     for (Py_ssize_t q = 0; q < P->n_q; q++) {
