@@ -37,6 +37,10 @@ try:  # built by setup.py
     from . import _kernels
 except ImportError:  # pragma: no cover - without a C compiler
     _kernels = None
+try:  # built by setup.py: the double-double residuals, several points at a time
+    from . import _ddkernels
+except ImportError:  # pragma: no cover - without a C compiler, or an older build
+    _ddkernels = None
 if os.environ.get("SYNTHESIS_NO_KERNEL"):  # the numpy formulas, for comparison (benchmarks)
     _kernels = None
 
@@ -109,13 +113,15 @@ def track_linear(plan, X, tau, tau1, step, v, status, steps, rejected, member, p
 
 def dd_sums(levels, n_monomials: int, x: tuple, term_mono, coef: tuple, starts, rows) -> tuple:
     """The kernel of :func:`synthesis.homotopy.extended._dd_sums`: sums of terms
-    coef[rows[i], t] x_i^{e_t} in complex double-double, one sum per group of terms."""
+    coef[rows[i], t] x_i^{e_t} in complex double-double, one sum per group of terms
+    (by ``_ddkernels.dd_residual``, eight points at a time in the vector lanes, when it is
+    built: the same operations on every lane, so the same bits as ``_kernels.dd_residual``)."""
     N = x[0].shape[0]
     G = len(starts)
     out = tuple(np.empty((N, G)) for _ in range(4))
     f64 = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
     i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
-    _kernels.dd_residual(*_levels(levels), i64(term_mono), i64(starts), int(n_monomials), *(f64(v) for v in x),
+    (_ddkernels or _kernels).dd_residual(*_levels(levels), i64(term_mono), i64(starts), int(n_monomials), *(f64(v) for v in x),
                          *(f64(v) for v in coef), i64(rows), *out)
     return out
 
