@@ -15,6 +15,12 @@
  * scalar code: a point's result does not depend on the points beside it. A block short of LANES
  * points fills its idle lanes with copies of its last point and discards their results.
  *
+ * jacobian() computes what _kernels.jacobian computes (System.jacobian_terms in numpy): dF/dx in double
+ * at points x with per-row coefficients, the monomials along the tree and each differentiated term
+ * (coef x exponent) x monomial summed in order per Jacobian entry, in the complex arithmetic of
+ * _kernels.c (GCC's under -fcx-fortran-rules: (ar + i ai)(br + i bi) = (ar br - ai bi) + i (ar bi + ai br),
+ * a complex times a real d = ar d + i ai d), LANES points at a time in the same way.
+ *
  * The interface is the buffer protocol only (no numpy headers): C-contiguous arrays of int64 and
  * float64, checked by item size.
  */
@@ -95,6 +101,12 @@ INLINE cddv cdd_mul(cddv a, cddv b) {
     return r;
 }
 
+/* complex doubles on every lane, the products of GCC's -fcx-fortran-rules */
+typedef struct {
+    vd r, i;
+} cv;
+INLINE cv cv_mul(cv a, cv b) { return (cv){a.r * b.r - a.i * b.i, a.r * b.i + a.i * b.r}; }
+
 /* v[j] = base[off[j]] on every lane */
 INLINE vd gather(const double *base, const Py_ssize_t *off) {
     double a[LANES];
@@ -118,6 +130,20 @@ static int get(PyObject *o, Buf *b, Py_ssize_t itemsize, int writable, const cha
         return -1;
     }
     return 0;
+}
+
+/* Release the buffers held of b[0 .. n - 1]; return ret. */
+static PyObject *release(Buf *b, int n, PyObject *ret) {
+    for (int q = 0; q < n; q++)
+        if (b[q].held) PyBuffer_Release(&b[q].b);
+    return ret;
+}
+
+/* A 64-byte aligned workspace of n items (at least one), or NULL with MemoryError set. */
+static void *workspace(Py_ssize_t n, size_t item) {
+    void *w = aligned_alloc(64, (size_t)(n > 0 ? n : 1) * item);
+    if (!w) PyErr_NoMemory();
+    return w;
 }
 
 /* The residuals of the points i0 .. i0 + LANES - 1 (the last point repeated past N); M: workspace of n_mono. */
@@ -190,31 +216,18 @@ static PyObject *dd_residual(PyObject *self, PyObject *args) {
                 PyErr_SetString(PyExc_ValueError, "dd_residual: array sizes do not match");
                 goto out;
             }
-        for (Py_ssize_t i = 0; i < N; i++)
-            if (rows[i] < 0 || rows[i] >= R) {
-                PyErr_SetString(PyExc_IndexError, "dd_residual: a row index is out of range");
-                goto out;
-            }
-        for (Py_ssize_t l = 0; l < n_lev; l++)
-            if (lidx[l] < 0 || lidx[l] >= n_mono || lpar[l] < 0 || lpar[l] >= n_mono || lvar[l] < 0 || lvar[l] >= n) {
-                PyErr_SetString(PyExc_IndexError, "dd_residual: a monomial tree index is out of range");
-                goto out;
-            }
-        for (Py_ssize_t e = 0; e < n_eq; e++)
-            if (eqs[e] < 0 || eqs[e] > n_terms) {
-                PyErr_SetString(PyExc_IndexError, "dd_residual: an equation's first term is out of range");
-                goto out;
-            }
-        for (Py_ssize_t t = 0; t < n_terms; t++)
-            if (tmono[t] < 0 || tmono[t] >= n_mono) {
-                PyErr_SetString(PyExc_IndexError, "dd_residual: a term's monomial is out of range");
-                goto out;
-            }
-        cddv *M = aligned_alloc(64, (size_t)(n_mono > 0 ? n_mono : 1) * sizeof(cddv));
-        if (!M) {
-            PyErr_NoMemory();
+        int bad = 0;
+        for (Py_ssize_t i = 0; i < N && !bad; i++) bad = rows[i] < 0 || rows[i] >= R;
+        for (Py_ssize_t l = 0; l < n_lev && !bad; l++)
+            bad = lidx[l] < 0 || lidx[l] >= n_mono || lpar[l] < 0 || lpar[l] >= n_mono || lvar[l] < 0 || lvar[l] >= n;
+        for (Py_ssize_t e = 0; e < n_eq && !bad; e++) bad = eqs[e] < 0 || eqs[e] > n_terms;
+        for (Py_ssize_t t = 0; t < n_terms && !bad; t++) bad = tmono[t] < 0 || tmono[t] >= n_mono;
+        if (bad) {
+            PyErr_SetString(PyExc_IndexError, "dd_residual: a row, monomial or term index is out of range");
             goto out;
         }
+        cddv *M = workspace(n_mono, sizeof(cddv));
+        if (!M) goto out;
         Py_BEGIN_ALLOW_THREADS;
         for (Py_ssize_t i0 = 0; i0 < N; i0 += LANES)
             residual_block(i0, N, n, K, n_lev, lidx, lpar, lvar, n_eq, eqs, n_terms, tmono, rows, x, c, o, M);
@@ -222,15 +235,105 @@ static PyObject *dd_residual(PyObject *self, PyObject *args) {
         free(M);
     }
 ok:
-    Py_INCREF(Py_None);
-    ret = Py_None;
+    ret = Py_NewRef(Py_None);
 out:
-    for (int q = 0; q < 18; q++)
-        if (b[q].held) PyBuffer_Release(&b[q].b);
-    return ret;
+    return release(b, 18, ret);
+}
+
+/* The Jacobians of the points i0 .. i0 + LANES - 1 (the last point repeated past N), each n_J entries
+ * (complex: re, im interleaved); M: workspace of n_mono. */
+CLONES static void jacobian_block(Py_ssize_t i0, Py_ssize_t N, Py_ssize_t n, Py_ssize_t K, Py_ssize_t n_lev,
+                                  const int64_t *lidx, const int64_t *lpar, const int64_t *lvar, Py_ssize_t n_d,
+                                  const int64_t *dco, const double *dfa, const int64_t *dmo, Py_ssize_t G,
+                                  const int64_t *dst, const int64_t *dtg, Py_ssize_t nJ, const int64_t *rows,
+                                  const double *x, const double *coef, double *J, cv *M) {
+    Py_ssize_t pt[LANES], rr[LANES];
+    for (int j = 0; j < LANES; j++) {
+        pt[j] = (i0 + j < N) ? i0 + j : N - 1;
+        rr[j] = rows[pt[j]] * K;
+    }
+    const vd zero = {0.0};
+    M[0] = (cv){zero + 1.0, zero};
+    for (Py_ssize_t l = 0; l < n_lev; l++) {
+        Py_ssize_t q[LANES];
+        for (int j = 0; j < LANES; j++) q[j] = 2 * (pt[j] * n + lvar[l]);
+        M[lidx[l]] = cv_mul(M[lpar[l]], (cv){gather(x, q), gather(x + 1, q)});
+    }
+    for (int j = 0; j < LANES && i0 + j < N; j++)
+        for (Py_ssize_t e = 0; e < 2 * nJ; e++) J[(i0 + j) * 2 * nJ + e] = 0.0;
+    for (Py_ssize_t g = 0; g < G; g++) {
+        const Py_ssize_t a = dst[g], z = (g + 1 < G) ? dst[g + 1] : n_d;
+        cv acc = {zero, zero};
+        for (Py_ssize_t t = a; t < z; t++) {
+            Py_ssize_t q[LANES];
+            for (int j = 0; j < LANES; j++) q[j] = 2 * (rr[j] + dco[t]);
+            const cv ct = {gather(coef, q) * dfa[t], gather(coef + 1, q) * dfa[t]};
+            const cv term = cv_mul(ct, M[dmo[t]]);
+            if (t == a)
+                acc = term;
+            else
+                acc = (cv){acc.r + term.r, acc.i + term.i};
+        }
+        for (int j = 0; j < LANES && i0 + j < N; j++) {
+            const Py_ssize_t q = (i0 + j) * 2 * nJ + 2 * dtg[g];
+            J[q] = acc.r[j];
+            J[q + 1] = acc.i[j];
+        }
+    }
+}
+
+/* jacobian(l_idx, l_parent, l_var, n_mono, n_terms, d_coef, d_factor, d_mono, d_starts, d_targets, x (N x n),
+ *          coef (R x K), rows (N,), out (N x n_eq n))
+ * The arguments and the results of _kernels.jacobian: dF/dx at points x (complex) with the coefficients
+ * coef[rows[i]] (complex, original term order); entries without terms are 0. */
+static PyObject *jacobian(PyObject *self, PyObject *args) {
+    PyObject *ob[12];
+    Py_ssize_t n_mono, K;
+    if (!PyArg_ParseTuple(args, "OOOnnOOOOOOOOO", &ob[0], &ob[1], &ob[2], &n_mono, &K, &ob[3], &ob[4], &ob[5],
+                          &ob[6], &ob[7], &ob[8], &ob[9], &ob[10], &ob[11]))
+        return NULL;
+    Buf b[12];
+    memset(b, 0, sizeof(b));
+    PyObject *ret = NULL;
+    const Py_ssize_t sz[12] = {8, 8, 8, 8, 8, 8, 8, 8, 16, 16, 8, 16};
+    for (int q = 0; q < 12; q++)
+        if (get(ob[q], &b[q], sz[q], q == 11, "an array")) goto out;
+    {
+        const int64_t *lidx = b[0].b.buf, *lpar = b[1].b.buf, *lvar = b[2].b.buf, *dco = b[3].b.buf,
+                      *dmo = b[5].b.buf, *dst = b[6].b.buf, *dtg = b[7].b.buf, *rows = b[10].b.buf;
+        const double *dfa = b[4].b.buf, *x = b[8].b.buf, *coef = b[9].b.buf;
+        double *J = b[11].b.buf;
+        const Py_ssize_t n_lev = b[0].b.len / 8, n_d = b[3].b.len / 8, G = b[6].b.len / 8, N = b[10].b.len / 8;
+        if (N == 0) goto ok;
+        const Py_ssize_t n = b[8].b.len / 16 / N, nJ = b[11].b.len / 16 / N;
+        const Py_ssize_t R = b[9].b.len / 16 / (K > 0 ? K : 1);
+        int bad = (b[9].b.len / 16 != R * K) || b[4].b.len / 8 != n_d || b[5].b.len / 8 != n_d || b[7].b.len / 8 != G ||
+                  b[8].b.len / 16 != N * n || b[11].b.len / 16 != N * nJ;
+        for (Py_ssize_t i = 0; i < N && !bad; i++) bad = rows[i] < 0 || rows[i] >= R;
+        for (Py_ssize_t g = 0; g < G && !bad; g++) bad = dtg[g] < 0 || dtg[g] >= nJ || dst[g] < 0 || dst[g] > n_d;
+        for (Py_ssize_t t = 0; t < n_d && !bad; t++) bad = dco[t] < 0 || dco[t] >= K || dmo[t] < 0 || dmo[t] >= n_mono;
+        for (Py_ssize_t l = 0; l < n_lev && !bad; l++)
+            bad = lidx[l] < 0 || lidx[l] >= n_mono || lpar[l] < 0 || lpar[l] >= n_mono || lvar[l] < 0 || lvar[l] >= n;
+        if (bad) {
+            PyErr_SetString(PyExc_ValueError, "jacobian: array sizes or indices do not match");
+            goto out;
+        }
+        cv *M = workspace(n_mono, sizeof(cv));
+        if (!M) goto out;
+        Py_BEGIN_ALLOW_THREADS;
+        for (Py_ssize_t i0 = 0; i0 < N; i0 += LANES)
+            jacobian_block(i0, N, n, K, n_lev, lidx, lpar, lvar, n_d, dco, dfa, dmo, G, dst, dtg, nJ, rows, x, coef, J, M);
+        Py_END_ALLOW_THREADS;
+        free(M);
+    }
+ok:
+    ret = Py_NewRef(Py_None);
+out:
+    return release(b, 12, ret);
 }
 
 static PyMethodDef methods[] = {
+    {"jacobian", jacobian, METH_VARARGS, "dF/dx of a system at points with per-row coefficients, LANES points at a time."},
     {"dd_residual", dd_residual, METH_VARARGS, "Residuals of a system in complex double-double, LANES points at a time."},
     {NULL, NULL, 0, NULL}};
 

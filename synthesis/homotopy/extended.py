@@ -287,6 +287,23 @@ def term_scale(system: System, x: np.ndarray, coef: np.ndarray) -> np.ndarray:
     return np.add.reduceat(mags, c.eq_starts, axis=1)
 
 
+def _jacobian_at(system: System, ev: ExtendedEvaluator, x: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``system.jacobian_terms(x, ev.coefficients_double(rows))``: with per-row coefficients and
+    the compiled kernel, point i takes its row of the evaluator's coefficient table in place
+    (:func:`~synthesis.homotopy.kernels.jacobian_terms` with ``rows``) instead of a copy of
+    the table row by row; the same products, so the same bits."""
+    from . import kernels
+
+    c = system._compiled
+    if ev.per_row and kernels.available() and len(c.d_term) and x.dtype == complex:
+        r = ev._rows(rows)
+        table = ev.coef_double
+        if r is not None and np.iscomplexobj(table) and table.ndim == 2:
+            return kernels.jacobian_terms(c, x, table, c.term_order[c.d_term], system.n_equations, system.n_variables,
+                                          rows=r)
+    return system.jacobian_terms(x, ev.coefficients_double(rows))
+
+
 def condition_numbers(J: np.ndarray) -> np.ndarray:
     """Condition numbers (2-norm) of a batch of Jacobians with rows scaled to unit norm."""
     cond = np.full(J.shape[0], np.inf)
@@ -357,7 +374,7 @@ def _newton_block(system: System, ev: ExtendedEvaluator, x0: np.ndarray, rows: n
         xl = _take(x, live, axis=0)
         F = cdd_to_complex(ev.residual(xl, rows[live]))
         xd = cdd_to_complex(xl)
-        J = system.jacobian_terms(xd, ev.coefficients_double(rows[live]))
+        J = _jacobian_at(system, ev, xd, rows[live])
         dx, ok = solve_batch(J, -F[..., None])
         dx = dx[..., 0]
         with np.errstate(invalid="ignore", over="ignore"):
@@ -382,7 +399,7 @@ def _newton_block(system: System, ev: ExtendedEvaluator, x0: np.ndarray, rows: n
     scale = term_scale(system, xd, coef)
     with np.errstate(divide="ignore", invalid="ignore"):
         be = np.max(np.where(scale > 0, Fd / scale, np.where(Fd > 0, np.inf, 0.0)), axis=1)
-    cond = condition_numbers(system.jacobian_terms(xd, coef))
+    cond = condition_numbers(_jacobian_at(system, ev, xd, rows))
     moved = np.max(np.abs(xd - x0), axis=1) / (1.0 + np.max(np.abs(x0), axis=1))
     return NewtonTest(
         x=xd, x_lo=xlo, steps=steps, converged=converged, residual=np.max(Fd, axis=1),

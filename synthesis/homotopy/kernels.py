@@ -138,16 +138,23 @@ def _levels(levels):
     return flat[1]
 
 
-def jacobian_terms(c, x: np.ndarray, coef: np.ndarray, d_coef: np.ndarray, n_equations: int, n_variables: int):
+def jacobian_terms(c, x: np.ndarray, coef: np.ndarray, d_coef: np.ndarray, n_equations: int, n_variables: int,
+                   rows: np.ndarray | None = None):
     """The kernel of :meth:`~synthesis.homotopy.system.System.jacobian_terms` (``c`` the
     system's compiled index arrays, ``d_coef`` the coefficient of each differentiated
-    term): the same products, summed in the same order as ``np.add.reduceat``."""
+    term): the same products, summed in the same order as ``np.add.reduceat``. With
+    ``rows`` (N,), point i takes the coefficients ``coef[rows[i]]`` of the table ``coef``
+    (R, K) (the result of ``coef[rows]``, without that copy). Computed by
+    ``_ddkernels.jacobian`` (eight points at a time in the vector lanes, the same bits)
+    when it is built."""
     N = x.shape[0]
     coef = np.asarray(coef, dtype=complex)
-    rows = np.arange(N, dtype=np.int64) if coef.ndim == 2 else np.zeros(N, dtype=np.int64)
+    if rows is None:
+        rows = np.arange(N, dtype=np.int64) if coef.ndim == 2 else np.zeros(N, dtype=np.int64)
     J = np.empty((N, n_equations * n_variables), dtype=complex)
     i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
-    _kernels.jacobian(*_levels(c.levels), int(c.n_monomials), int(coef.shape[-1]), i64(d_coef), np.ascontiguousarray(c.d_factor, dtype=float),
+    rows = i64(rows)
+    (_ddkernels or _kernels).jacobian(*_levels(c.levels), int(c.n_monomials), int(coef.shape[-1]), i64(d_coef), np.ascontiguousarray(c.d_factor, dtype=float),
                       i64(c.d_mono), i64(c.d_starts), i64(c.d_targets), np.ascontiguousarray(x, dtype=complex),
                       np.ascontiguousarray(np.atleast_2d(coef)), rows, J)
     return J.reshape(N, n_equations, n_variables)
