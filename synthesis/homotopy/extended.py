@@ -192,6 +192,7 @@ class ExtendedEvaluator:
         self.coef = _take(coef, c.term_order)  # in sorted-term order
         self.coef_double = cdd_to_complex(coef) if K else np.zeros(0, dtype=complex)
         self.n_equations = system.n_equations
+        self._magnitudes = None  # coefficient_magnitudes, when first asked
 
     @property
     def per_row(self) -> bool:
@@ -209,6 +210,14 @@ class ExtendedEvaluator:
             return self.coef_double
         r = self._rows(rows)
         return self.coef_double if r is None else self.coef_double[r]
+
+    def coefficient_magnitudes(self, rows=None) -> np.ndarray:
+        """|c_k| of the coefficients rounded to double in sorted-term order, (K,) or, per
+        row, (len(rows), K); computed once per parameter row."""
+        if self._magnitudes is None:
+            self._magnitudes = np.abs(self.coef_double)[..., self.c.term_order]
+        r = self._rows(rows) if self.per_row else None
+        return self._magnitudes if r is None else self._magnitudes[r]
 
     def residual(self, x: tuple, rows=None) -> tuple:
         """F at points x (complex double-double, each part (N, n)) -> (N, n_equations);
@@ -304,6 +313,17 @@ def _jacobian_at(system: System, ev: ExtendedEvaluator, x: np.ndarray, rows: np.
     return system.jacobian_terms(x, ev.coefficients_double(rows))
 
 
+def _term_scale_at(system: System, ev: ExtendedEvaluator, x: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``term_scale(system, x, ev.coefficients_double(rows))`` with the magnitudes |c_k| of the
+    evaluator's coefficients taken once per parameter row (in sorted-term order) instead of
+    once per point: the same products and sums, so the same bits."""
+    if not ev.per_row:
+        return term_scale(system, x, ev.coefficients_double(rows))
+    c = system._compiled
+    M = np.abs(system.monomials(x))
+    return np.add.reduceat(ev.coefficient_magnitudes(rows) * M[:, c.term_mono], c.eq_starts, axis=1)
+
+
 def condition_numbers(J: np.ndarray) -> np.ndarray:
     """Condition numbers (2-norm) of a batch of Jacobians with rows scaled to unit norm."""
     cond = np.full(J.shape[0], np.inf)
@@ -363,7 +383,6 @@ def _newton_block(system: System, ev: ExtendedEvaluator, x0: np.ndarray, rows: n
 
     N, n = x0.shape
     x = cdd(x0)
-    coef = ev.coefficients_double(rows)
     steps = np.full((N, iterations), np.nan)
     converged = np.zeros(N, dtype=bool)
     extra = np.zeros(N, dtype=bool)  # passed: one more correction, then stop
@@ -396,7 +415,7 @@ def _newton_block(system: System, ev: ExtendedEvaluator, x0: np.ndarray, rows: n
     xlo = ((x[0] - xd.real) + x[1]) + 1j * ((x[2] - xd.imag) + x[3])
     F = ev.residual(x, rows)
     Fd = np.abs(cdd_to_complex(F))
-    scale = term_scale(system, xd, coef)
+    scale = _term_scale_at(system, ev, xd, rows)
     with np.errstate(divide="ignore", invalid="ignore"):
         be = np.max(np.where(scale > 0, Fd / scale, np.where(Fd > 0, np.inf, 0.0)), axis=1)
     cond = condition_numbers(_jacobian_at(system, ev, xd, rows))

@@ -538,23 +538,26 @@ def _classify(system: System, p, S, eg: dict, gidx, hidx, o: SolveOptions, index
         a = affine[fin]
         isreal[fin] = np.max(np.abs(a.imag), axis=1) <= o.real_tol * (1.0 + np.max(np.abs(a), axis=1))
     retried = eg.get("retried", np.zeros(Npaths, dtype=bool))
+    # the per-path numbers as Python lists (the same values as float(a[i]), int(a[i]), bool(a[i]))
+    cols = [np.asarray(a).tolist() for a in (index, fates, residual, cond, backward, eg["cycle"], isreal, eg["steps"],
+                                             eg["rejected"], retried)]
     return tuple(
         PathResult(
-            index=int(index[i]),
-            fate=str(fates[i]),
+            index=int(k),
+            fate=str(fate),
             start=S[i],
             projective=Xe[i],
-            solution=affine[i] if fates[i] in (REGULAR, SINGULAR) else None,
-            residual=float(residual[i]),
-            condition=float(cond[i]),
-            backward_error=float(backward[i]),
-            winding_number=int(eg["cycle"][i]),
-            is_real=bool(isreal[i]),
-            steps=int(eg["steps"][i]),
-            rejected_steps=int(eg["rejected"][i]),
-            message=(msgs[i] + " (tracked a second time with a tighter tracker)" if retried[i] else msgs[i]).strip(),
+            solution=affine[i] if fate in (REGULAR, SINGULAR) else None,
+            residual=float(res),
+            condition=float(cn),
+            backward_error=float(be),
+            winding_number=int(cyc),
+            is_real=bool(real),
+            steps=int(st),
+            rejected_steps=int(rej),
+            message=(msgs[i] + " (tracked a second time with a tighter tracker)" if again else msgs[i]).strip(),
         )
-        for i in range(Npaths)
+        for i, (k, fate, res, cn, be, cyc, real, st, rej, again) in enumerate(zip(*cols))
     )
 
 
@@ -592,13 +595,18 @@ def _clusters(fin: list[PathResult], near: list) -> tuple[Solution, ...]:
                 members.append(b)
                 used[b] = True
         ms = [fin[k] for k in members]
-        best = min(ms, key=lambda q: q.residual)
-        fate = REGULAR if all(q.fate == REGULAR for q in ms) else SINGULAR
+        if len(ms) == 1:  # the common case, without the generators
+            best = ms[0]
+            fate, real = (REGULAR if best.fate == REGULAR else SINGULAR), best.is_real
+        else:
+            best = min(ms, key=lambda q: q.residual)
+            fate = REGULAR if all(q.fate == REGULAR for q in ms) else SINGULAR
+            real = all(q.is_real for q in ms)
         out.append(
             Solution(
                 x=best.solution,
                 fate=fate,
-                is_real=all(q.is_real for q in ms),
+                is_real=real,
                 residual=best.residual,
                 condition=best.condition,
                 path_indices=tuple(q.index for q in ms),
