@@ -329,7 +329,7 @@ def condition_numbers(J: np.ndarray) -> np.ndarray:
     cond = np.full(J.shape[0], np.inf)
     good = np.all(np.isfinite(J), axis=(1, 2))
     if good.any():
-        Jg = J[good]
+        Jg = J if good.all() else J[good]  # (no copy when every Jacobian is finite)
         rows = np.linalg.norm(Jg, axis=2, keepdims=True)
         rows[rows == 0] = 1.0
         sv = np.linalg.svd(Jg / rows, compute_uv=False)
