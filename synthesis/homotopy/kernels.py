@@ -37,6 +37,10 @@ try:  # built by setup.py
     from . import _kernels
 except ImportError:  # pragma: no cover - without a C compiler
     _kernels = None
+try:  # built by setup.py: the double-double residuals, several points at a time
+    from . import _ddkernels
+except ImportError:  # pragma: no cover - without a C compiler, or an older build
+    _ddkernels = None
 if os.environ.get("SYNTHESIS_NO_KERNEL"):  # the numpy formulas, for comparison (benchmarks)
     _kernels = None
 
@@ -109,13 +113,15 @@ def track_linear(plan, X, tau, tau1, step, v, status, steps, rejected, member, p
 
 def dd_sums(levels, n_monomials: int, x: tuple, term_mono, coef: tuple, starts, rows) -> tuple:
     """The kernel of :func:`synthesis.homotopy.extended._dd_sums`: sums of terms
-    coef[rows[i], t] x_i^{e_t} in complex double-double, one sum per group of terms."""
+    coef[rows[i], t] x_i^{e_t} in complex double-double, one sum per group of terms
+    (by ``_ddkernels.dd_residual``, eight points at a time in the vector lanes, when it is
+    built: the same operations on every lane, so the same bits as ``_kernels.dd_residual``)."""
     N = x[0].shape[0]
     G = len(starts)
     out = tuple(np.empty((N, G)) for _ in range(4))
     f64 = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
     i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
-    _kernels.dd_residual(*_levels(levels), i64(term_mono), i64(starts), int(n_monomials), *(f64(v) for v in x),
+    (_ddkernels or _kernels).dd_residual(*_levels(levels), i64(term_mono), i64(starts), int(n_monomials), *(f64(v) for v in x),
                          *(f64(v) for v in coef), i64(rows), *out)
     return out
 
@@ -132,16 +138,23 @@ def _levels(levels):
     return flat[1]
 
 
-def jacobian_terms(c, x: np.ndarray, coef: np.ndarray, d_coef: np.ndarray, n_equations: int, n_variables: int):
+def jacobian_terms(c, x: np.ndarray, coef: np.ndarray, d_coef: np.ndarray, n_equations: int, n_variables: int,
+                   rows: np.ndarray | None = None):
     """The kernel of :meth:`~synthesis.homotopy.system.System.jacobian_terms` (``c`` the
     system's compiled index arrays, ``d_coef`` the coefficient of each differentiated
-    term): the same products, summed in the same order as ``np.add.reduceat``."""
+    term): the same products, summed in the same order as ``np.add.reduceat``. With
+    ``rows`` (N,), point i takes the coefficients ``coef[rows[i]]`` of the table ``coef``
+    (R, K) (the result of ``coef[rows]``, without that copy). Computed by
+    ``_ddkernels.jacobian`` (eight points at a time in the vector lanes, the same bits)
+    when it is built."""
     N = x.shape[0]
     coef = np.asarray(coef, dtype=complex)
-    rows = np.arange(N, dtype=np.int64) if coef.ndim == 2 else np.zeros(N, dtype=np.int64)
+    if rows is None:
+        rows = np.arange(N, dtype=np.int64) if coef.ndim == 2 else np.zeros(N, dtype=np.int64)
     J = np.empty((N, n_equations * n_variables), dtype=complex)
     i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
-    _kernels.jacobian(*_levels(c.levels), int(c.n_monomials), int(coef.shape[-1]), i64(d_coef), np.ascontiguousarray(c.d_factor, dtype=float),
+    rows = i64(rows)
+    (_ddkernels or _kernels).jacobian(*_levels(c.levels), int(c.n_monomials), int(coef.shape[-1]), i64(d_coef), np.ascontiguousarray(c.d_factor, dtype=float),
                       i64(c.d_mono), i64(c.d_starts), i64(c.d_targets), np.ascontiguousarray(x, dtype=complex),
                       np.ascontiguousarray(np.atleast_2d(coef)), rows, J)
     return J.reshape(N, n_equations, n_variables)
