@@ -1,6 +1,6 @@
 """Build of the compiled inner loops (synthesis/homotopy/_kernels.c: the tracker and its
-linear solves, the double-double residuals; synthesis/homotopy/_certkernels.c: the
-Krawczyk test's interval arithmetic); the rest of the project's metadata is in
+linear solves; _ddkernels.c: the double-double residuals and the Jacobians of the endpoint
+classification; _certkernels.c: the Krawczyk test's interval arithmetic); the rest of the project's metadata is in
 pyproject.toml. The extensions are optional: without a C compiler the package installs
 and runs on its numpy formulas."""
 from setuptools import Extension, setup
@@ -24,6 +24,8 @@ class OptionalBuildExt(build_ext):
 setup(
     ext_modules=[Extension("synthesis.homotopy._kernels", ["synthesis/homotopy/_kernels.c"],
                            extra_compile_args=["-O3", "-fno-wrapv", "-fcx-fortran-rules", "-ffp-contract=off", "-fno-math-errno"]),
+                 Extension("synthesis.homotopy._ddkernels", ["synthesis/homotopy/_ddkernels.c"],
+                           extra_compile_args=["-O3", "-fno-wrapv", "-ffp-contract=off", "-fno-math-errno"]),
                  Extension("synthesis.homotopy._certkernels", ["synthesis/homotopy/_certkernels.c"],
                            extra_compile_args=["-O3", "-fno-wrapv", "-ffp-contract=off"])],
     cmdclass={"build_ext": OptionalBuildExt},

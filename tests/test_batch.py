@@ -35,7 +35,11 @@ def _triples(n, seed):
 
 
 def _same_content(a, b):
-    """Mechanisms, certification and path counts of two results: equal (the floats to the bit)."""
+    """Mechanisms, certification and path counts of two results: equal (the floats to the bit,
+    with the compiled kernels; the numpy formulas' stacked products and sums round by the
+    batch's size, so without them the floats agree to rounding)."""
+    if not (kernels.available() and kernels.dd_available()):
+        return _same_to_rounding(a, b)
     assert len(a.mechanisms) == len(b.mechanisms)
     assert a.solve.counts == b.solve.counts
     assert [q.fate for q in a.solve.paths] == [q.fate for q in b.solve.paths]
@@ -47,6 +51,16 @@ def _same_content(a, b):
         assert np.array_equal(u.joint_angles, v.joint_angles)
         assert u.certified == v.certified and u.certificate_radius == v.certificate_radius
         assert u.paths == v.paths and u.condition == v.condition and u.equation_residual == v.equation_residual
+
+
+def _same_to_rounding(a, b):
+    assert len(a.mechanisms) == len(b.mechanisms) and a.solve.counts == b.solve.counts
+    assert [q.fate for q in a.solve.paths] == [q.fate for q in b.solve.paths]
+    for u, v in zip(a.mechanisms, b.mechanisms):
+        for name in ("F", "W1", "B", "P1"):
+            assert np.allclose(getattr(u, name), getattr(v, name), rtol=1e-12, atol=1e-12), name
+        assert u.certified == v.certified and u.paths == v.paths
+        assert np.isclose(u.condition, v.condition, rtol=1e-6) and abs(u.equation_residual - v.equation_residual) < 1e-28
 
 
 @pytest.fixture(scope="module")
@@ -112,7 +126,7 @@ def test_batch_inputs_and_errors():
         synthesize_batch(np.zeros((2, 3, 4)))
 
 
-@pytest.mark.skipif(not kernels.available(), reason="the compiled kernel is not built")
+@pytest.mark.skipif(not (kernels.available() and kernels.dd_available()), reason="the compiled kernels are not built")
 def test_compiled_kernel_agrees_with_the_numpy_formulas(monkeypatch):
     """The C kernel and the numpy evaluation of the same batched homotopy: the same steps
     solve the same Newton systems, so the solutions agree to rounding and every fate,
@@ -130,7 +144,8 @@ def test_compiled_kernel_agrees_with_the_numpy_formulas(monkeypatch):
     res_c = extended.ExtendedEvaluator(S, p).residual(extended.cdd(x))
     jac_c = S.jacobian_terms(x, S.coefficients(p))
     monkeypatch.setattr(kernels, "_kernels", None)
-    assert not kernels.available()
+    monkeypatch.setattr(kernels, "_ddkernels", None)
+    assert not kernels.available() and not kernels.dd_available()
     plain = synthesize_batch(cases)
     res_n = extended.ExtendedEvaluator(S, p).residual(extended.cdd(x))
     jac_n = S.jacobian_terms(x, S.coefficients(p))

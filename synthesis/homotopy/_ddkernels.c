@@ -1,6 +1,6 @@
 /* Double-double residuals of polynomial systems, LANES points at a time (synthesis.homotopy.kernels).
  *
- * dd_residual() computes what _kernels.dd_residual computes (and extended._dd_sums in numpy):
+ * dd_residual() computes what extended._dd_sums computes in numpy:
  *
  *   F_e(x_i) = sum over the terms t of equation e of coef[rows[i], t] * x_i^{e_t}
  *
@@ -15,7 +15,7 @@
  * scalar code: a point's result does not depend on the points beside it. A block short of LANES
  * points fills its idle lanes with copies of its last point and discards their results.
  *
- * jacobian() computes what _kernels.jacobian computes (System.jacobian_terms in numpy): dF/dx in double
+ * jacobian() computes what System.jacobian_terms computes in numpy: dF/dx in double
  * at points x with per-row coefficients, the monomials along the tree and each differentiated term
  * (coef x exponent) x monomial summed in order per Jacobian entry, in the complex arithmetic of
  * _kernels.c (GCC's under -fcx-fortran-rules: (ar + i ai)(br + i bi) = (ar br - ai bi) + i (ar bi + ai br),

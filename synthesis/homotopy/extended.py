@@ -247,7 +247,7 @@ def _dd_sums(levels, n_monomials: int, x: tuple, term_mono, coef: tuple, starts,
     if rows is None:
         coef = tuple(np.atleast_2d(v) for v in coef)
         rows = np.zeros(N, dtype=np.int64)
-    if kernels.available():
+    if kernels.dd_available():
         out = kernels.dd_sums(levels, n_monomials, x, term_mono, coef, starts, rows)
     else:
         M = _monomials_cdd(levels, n_monomials, x)
@@ -304,7 +304,7 @@ def _jacobian_at(system: System, ev: ExtendedEvaluator, x: np.ndarray, rows: np.
     from . import kernels
 
     c = system._compiled
-    if ev.per_row and kernels.available() and len(c.d_term) and x.dtype == complex:
+    if ev.per_row and kernels.dd_available() and len(c.d_term) and x.dtype == complex:
         r = ev._rows(rows)
         table = ev.coef_double
         if r is not None and np.iscomplexobj(table) and table.ndim == 2:

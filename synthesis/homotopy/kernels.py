@@ -22,7 +22,12 @@ corrector and the step control of :mod:`synthesis.homotopy.tracker`, eight paths
 in the processor's vector lanes, without a Python call per step): the same steps path by
 path as tracker.py's loop, the end points equal to rounding.
 
-The extension is built by ``pip install`` (``setup.py``). Without it (no compiler), or
+The classification's double-double residuals and its Jacobians (:func:`dd_sums`,
+:func:`jacobian_terms`) are the second extension, ``_ddkernels.c`` (eight points at a
+time in the vector lanes, the numpy formulas' operations in their order, so the same bits;
+:func:`dd_available`).
+
+The extensions are built by ``pip install`` (``setup.py``). Without it (no compiler), or
 with the environment variable ``SYNTHESIS_NO_KERNEL`` set, :func:`available` is False
 and the numpy formulas of the same quantities are used: the same solutions, rounded
 differently.
@@ -42,12 +47,18 @@ try:  # built by setup.py: the double-double residuals, several points at a time
 except ImportError:  # pragma: no cover - without a C compiler, or an older build
     _ddkernels = None
 if os.environ.get("SYNTHESIS_NO_KERNEL"):  # the numpy formulas, for comparison (benchmarks)
-    _kernels = None
+    _kernels = _ddkernels = None
 
 
 def available() -> bool:
-    """Whether the compiled kernel is importable."""
+    """Whether the compiled tracker kernel (``_kernels``) is importable."""
     return _kernels is not None
+
+
+def dd_available() -> bool:
+    """Whether the compiled double-double residuals and Jacobians (``_ddkernels``, used by
+    :func:`dd_sums` and :func:`jacobian_terms`) are importable."""
+    return _ddkernels is not None
 
 
 def _flat_levels(levels):
@@ -114,14 +125,14 @@ def track_linear(plan, X, tau, tau1, step, v, status, steps, rejected, member, p
 def dd_sums(levels, n_monomials: int, x: tuple, term_mono, coef: tuple, starts, rows) -> tuple:
     """The kernel of :func:`synthesis.homotopy.extended._dd_sums`: sums of terms
     coef[rows[i], t] x_i^{e_t} in complex double-double, one sum per group of terms
-    (by ``_ddkernels.dd_residual``, eight points at a time in the vector lanes, when it is
-    built: the same operations on every lane, so the same bits as ``_kernels.dd_residual``)."""
+    (``_ddkernels.dd_residual``, eight points at a time in the vector lanes: the operations
+    of the numpy formulas, in their order, on every lane)."""
     N = x[0].shape[0]
     G = len(starts)
     out = tuple(np.empty((N, G)) for _ in range(4))
     f64 = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
     i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
-    (_ddkernels or _kernels).dd_residual(*_levels(levels), i64(term_mono), i64(starts), int(n_monomials), *(f64(v) for v in x),
+    _ddkernels.dd_residual(*_levels(levels), i64(term_mono), i64(starts), int(n_monomials), *(f64(v) for v in x),
                          *(f64(v) for v in coef), i64(rows), *out)
     return out
 
@@ -145,8 +156,7 @@ def jacobian_terms(c, x: np.ndarray, coef: np.ndarray, d_coef: np.ndarray, n_equ
     term): the same products, summed in the same order as ``np.add.reduceat``. With
     ``rows`` (N,), point i takes the coefficients ``coef[rows[i]]`` of the table ``coef``
     (R, K) (the result of ``coef[rows]``, without that copy). Computed by
-    ``_ddkernels.jacobian`` (eight points at a time in the vector lanes, the same bits)
-    when it is built."""
+    ``_ddkernels.jacobian``, eight points at a time in the vector lanes."""
     N = x.shape[0]
     coef = np.asarray(coef, dtype=complex)
     if rows is None:
@@ -154,9 +164,9 @@ def jacobian_terms(c, x: np.ndarray, coef: np.ndarray, d_coef: np.ndarray, n_equ
     J = np.empty((N, n_equations * n_variables), dtype=complex)
     i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
     rows = i64(rows)
-    (_ddkernels or _kernels).jacobian(*_levels(c.levels), int(c.n_monomials), int(coef.shape[-1]), i64(d_coef), np.ascontiguousarray(c.d_factor, dtype=float),
+    _ddkernels.jacobian(*_levels(c.levels), int(c.n_monomials), int(coef.shape[-1]), i64(d_coef), np.ascontiguousarray(c.d_factor, dtype=float),
                       i64(c.d_mono), i64(c.d_starts), i64(c.d_targets), np.ascontiguousarray(x, dtype=complex),
                       np.ascontiguousarray(np.atleast_2d(coef)), rows, J)
     return J.reshape(N, n_equations, n_variables)
 
-__all__ = ["available", "make_plan", "linearized_solve", "track_linear", "dd_sums", "jacobian_terms"]
+__all__ = ["available", "dd_available", "make_plan", "linearized_solve", "track_linear", "dd_sums", "jacobian_terms"]

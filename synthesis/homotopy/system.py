@@ -271,7 +271,7 @@ class System:
             self._d_coef_index = d_coef
         from . import kernels
 
-        if (kernels.available() and len(c.d_term) and x.dtype == complex and np.iscomplexobj(coef)
+        if (kernels.dd_available() and len(c.d_term) and x.dtype == complex and np.iscomplexobj(coef)
                 and np.ndim(coef) in (1, 2) and (np.ndim(coef) == 1 or coef.shape[0] == N)):
             return kernels.jacobian_terms(c, x, coef, d_coef[0], self.n_equations, self.n_variables)
         M = self.monomials(x) if mono is None else mono
