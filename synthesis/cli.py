@@ -383,11 +383,15 @@ def _cmd_sweep(args) -> int:
     if args.workers == 1:
         table, csv, parquet, ck = run_sweep(spec, args.out, **kw)
     else:
+        from .pool import close_pool
+
         ex = process_pool(args.workers)
+        finished = False
         try:
             table, csv, parquet, ck = run_sweep(spec, args.out, executor=ex, **kw)
+            finished = True
         finally:
-            ex.shutdown(wait=True, cancel_futures=True)
+            close_pool(ex, failed=not finished)
     for note in ck.notes:
         print(f"synthesis: note: {note}", file=sys.stderr)
     feasible = int(table["feasible"].sum()) if "feasible" in table else 0

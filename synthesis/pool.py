@@ -19,6 +19,21 @@ def process_pool(workers: int):
                                initargs=(os.getpid(),))
 
 
+def close_pool(executor, failed: bool) -> None:
+    """Shut the pool down, waiting for its workers. After a failure (a worker died, an
+    interrupt, an error) its remaining workers are killed first: a worker killed while it
+    held the task queue's lock (idle, waiting for its next task) leaves the others blocked
+    on that lock forever, and they ignore the SIGTERM with which ``concurrent.futures``
+    would stop them, so the executor's clean-up (and the interpreter's exit) would wait
+    for them forever."""
+    if failed:
+        import multiprocessing as mp
+
+        for p in mp.active_children():
+            p.kill()
+    executor.shutdown(wait=True, cancel_futures=True)
+
+
 def _worker_start(parent: int) -> None:
     import signal
     import threading
@@ -36,4 +51,4 @@ def _exit_with_parent(parent: int) -> None:  # pragma: no cover - runs in a work
     os._exit(1)
 
 
-__all__ = ["process_pool"]
+__all__ = ["process_pool", "close_pool"]

@@ -521,6 +521,42 @@ def test_a_stopped_sweep_resumes_to_the_same_table(tmp_path, sweep_file, referen
     assert sorted(p.name for p in out.iterdir()) == ["sweep.csv", "sweep.parquet"]
 
 
+def _identity(x):
+    return x
+
+
+def test_a_pool_whose_idle_worker_was_killed_still_closes():
+    """An idle worker waits for its next task reading the task queue's pipe, holding the queue's
+    lock; killed there, it leaves the other worker blocked on that lock, deaf to the
+    executor's SIGTERM (the pool's workers ignore it), and a plain ``shutdown(wait=True)``
+    never returns (seen once in a full run of the suite: the sweep command hung after the
+    kill). ``close_pool`` kills the remaining workers first, so the pool closes. The worker
+    holding the lock is the one the kernel shows reading a pipe (``/proc/PID/wchan``)."""
+    import multiprocessing as mp
+    from concurrent.futures.process import BrokenProcessPool
+
+    from synthesis.pool import close_pool, process_pool
+
+    ex = process_pool(2)
+    try:
+        assert list(ex.map(_identity, range(4))) == [0, 1, 2, 3]
+        time.sleep(0.5)  # both idle: one reading the pipe, the other waiting for the lock
+        readers = [p.pid for p in mp.active_children() if "pipe_read" in Path(f"/proc/{p.pid}/wchan").read_text()]
+        if len(readers) != 1:
+            pytest.skip(f"cannot tell which worker holds the queue's lock here ({len(readers)} read a pipe)")
+        os.kill(readers[0], signal.SIGKILL)
+        time.sleep(0.5)  # the executor sees the death
+        with pytest.raises(BrokenProcessPool):
+            ex.submit(_identity, 1).result(timeout=DEADLINE_S)
+    except BaseException:
+        close_pool(ex, True)
+        raise
+    closer = threading.Thread(target=close_pool, args=(ex, True), daemon=True)
+    closer.start()
+    closer.join(20.0)
+    assert not closer.is_alive(), "the pool did not close"
+
+
 def test_a_checkpoint_of_another_sweep_is_never_reused(tmp_path, sweep_file, capsys):
     spec = read_sweep(sweep_file)
     out = tmp_path / "out"
