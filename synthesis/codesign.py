@@ -793,15 +793,20 @@ def codesign(mechanisms, start_curves, scene: Scene, criteria: Criteria = Criter
     total_solves = len(jobs)
     outcomes = []
     if o.workers > 1 and len(jobs) > 1:
-        from .pool import process_pool
+        from .pool import close_pool, process_pool
 
-        with process_pool(min(o.workers, len(jobs))) as ex:
+        ex = process_pool(min(o.workers, len(jobs)))
+        finished = False
+        try:
             futures = [ex.submit(_solve_job, problems[j], z0) for j, z0 in jobs]
             for k, fut in enumerate(futures):
                 outcomes.append(fut.result())
                 if progress is not None:
                     progress(k + 1, total_solves, f"mechanism {problems[jobs[k][0]].index + 1}: "
                                                   f"tau {outcomes[-1][1]:+.4f}")
+            finished = True
+        finally:  # after a failure the remaining workers are killed (pool.close_pool)
+            close_pool(ex, failed=not finished)
     else:
         for k, (j, z0) in enumerate(jobs):
             outcomes.append(_solve_job(problems[j], z0))
