@@ -132,6 +132,14 @@ static int get(PyObject *o, Buf *b, Py_ssize_t itemsize, int writable, const cha
     return 0;
 }
 
+/* Whether an entry of the monomial tree (index, parent, variable of each level) is out of range. */
+static int tree_out_of_range(const int64_t *lidx, const int64_t *lpar, const int64_t *lvar, Py_ssize_t n_lev,
+                             Py_ssize_t n_mono, Py_ssize_t n) {
+    for (Py_ssize_t l = 0; l < n_lev; l++)
+        if (lidx[l] < 0 || lidx[l] >= n_mono || lpar[l] < 0 || lpar[l] >= n_mono || lvar[l] < 0 || lvar[l] >= n) return 1;
+    return 0;
+}
+
 /* Release the buffers held of b[0 .. n - 1]; return ret. */
 static PyObject *release(Buf *b, int n, PyObject *ret) {
     for (int q = 0; q < n; q++)
@@ -218,8 +226,7 @@ static PyObject *dd_residual(PyObject *self, PyObject *args) {
             }
         int bad = 0;
         for (Py_ssize_t i = 0; i < N && !bad; i++) bad = rows[i] < 0 || rows[i] >= R;
-        for (Py_ssize_t l = 0; l < n_lev && !bad; l++)
-            bad = lidx[l] < 0 || lidx[l] >= n_mono || lpar[l] < 0 || lpar[l] >= n_mono || lvar[l] < 0 || lvar[l] >= n;
+        bad = bad || tree_out_of_range(lidx, lpar, lvar, n_lev, n_mono, n);
         for (Py_ssize_t e = 0; e < n_eq && !bad; e++) bad = eqs[e] < 0 || eqs[e] > n_terms;
         for (Py_ssize_t t = 0; t < n_terms && !bad; t++) bad = tmono[t] < 0 || tmono[t] >= n_mono;
         if (bad) {
@@ -312,8 +319,7 @@ static PyObject *jacobian(PyObject *self, PyObject *args) {
         for (Py_ssize_t i = 0; i < N && !bad; i++) bad = rows[i] < 0 || rows[i] >= R;
         for (Py_ssize_t g = 0; g < G && !bad; g++) bad = dtg[g] < 0 || dtg[g] >= nJ || dst[g] < 0 || dst[g] > n_d;
         for (Py_ssize_t t = 0; t < n_d && !bad; t++) bad = dco[t] < 0 || dco[t] >= K || dmo[t] < 0 || dmo[t] >= n_mono;
-        for (Py_ssize_t l = 0; l < n_lev && !bad; l++)
-            bad = lidx[l] < 0 || lidx[l] >= n_mono || lpar[l] < 0 || lpar[l] >= n_mono || lvar[l] < 0 || lvar[l] >= n;
+        bad = bad || tree_out_of_range(lidx, lpar, lvar, n_lev, n_mono, n);
         if (bad) {
             PyErr_SetString(PyExc_ValueError, "jacobian: array sizes or indices do not match");
             goto out;

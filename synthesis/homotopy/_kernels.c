@@ -201,7 +201,7 @@ static inline __attribute__((always_inline)) cv cv_sub(cv a, cv b) { return (cv)
 static inline __attribute__((always_inline)) cv cv_mul(cv a, cv b) { return (cv){a.r * b.r - a.i * b.i, a.r * b.i + a.i * b.r}; }
 static inline __attribute__((always_inline)) cv cv_scale(cv a, double f) { return (cv){a.r * f, a.i * f}; }
 static inline __attribute__((always_inline)) cv cv_gather(const cplx *const *base, Py_ssize_t off) {
-    cv z;
+    cv z = cv_zero(); /* every lane is set below */
     for (int l = 0; l < LANES; l++) {
         z.r[l] = creal(base[l][off]);
         z.i[l] = cimag(base[l][off]);
